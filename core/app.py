@@ -1,0 +1,53 @@
+"""Core as a process: the twin (or a bridge), the real-time loop and the Zenoh server, stopped cleanly."""
+
+from __future__ import annotations
+
+import logging
+import signal
+import threading
+
+import zenoh
+
+from core.loop import Core
+from core.runner import RealTime
+from core.server import CoreServer
+from core.zconfig import router_config
+from twin.twin import Twin
+from twin.vehicle import load_vehicle
+
+log = logging.getLogger("rov.core")
+
+
+def serve(vehicle_name: str = "minerva-thesis", endpoint: str = "tcp/127.0.0.1:7447", vehicle_id: str = "rov1",
+          rate_hz: float | None = None, ready: threading.Event | None = None, stop: threading.Event | None = None,
+          on_ready=None) -> int:
+    """Run core with the twin until ``stop`` is set or SIGINT/SIGTERM; returns an exit code."""
+    vehicle = load_vehicle(vehicle_name)
+    twin = Twin(vehicle)
+    core = Core(vehicle, twin, vehicle_id=vehicle_id)
+    if rate_hz is not None:
+        core.submit("param", {"name": "loop.rate_hz", "value": rate_hz})
+    stop = stop or threading.Event()
+    with zenoh.open(router_config(endpoint)) as session:
+        server = CoreServer(core, session)
+        runner = RealTime(core, on_step=server.publish)
+        watcher = threading.Thread(target=lambda: (stop.wait(), runner.stop()), daemon=True)
+        watcher.start()
+        _install_signals(stop)
+        if on_ready is not None:
+            on_ready(core)
+        if ready is not None:
+            ready.set()
+        try:
+            runner.run()
+        finally:
+            server.close()
+            twin.close()
+    return 0
+
+
+def _install_signals(stop: threading.Event) -> None:
+    if threading.current_thread() is not threading.main_thread():
+        return
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())

@@ -1,0 +1,74 @@
+"""What a guidance mode is: a small class that turns the estimate into a reference each step.
+
+A mode never touches thrusters: it returns a :class:`Reference` saying, per controlled DOF
+(surge, sway, heave, yaw), whether position or velocity is to be tracked, and the desired values
+with their derivatives. The supervisor picks the controller from that (thesis §4.1: "DP requires a
+position controller, while path following requires a velocity controller").
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Callable
+
+from core.errors import ValidationError
+
+if TYPE_CHECKING:
+    from core.context import Context
+    from core.vehicle_io import Measurement
+
+POSITION, VELOCITY, OFF = "position", "velocity", "off"
+
+
+@dataclass(slots=True)
+class Reference:
+    """Desired motion for one step.
+
+    ``control`` per DOF (surge, sway, heave, yaw): POSITION tracks η_d with its rates as feed-forward,
+    VELOCITY tracks ν_d only, OFF gives no force. Horizontal position errors are taken in NED and
+    rotated into the body frame, so surge and sway may each be position- or velocity-controlled.
+    """
+
+    control: tuple[str, str, str, str]
+    eta_d: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)       # north, east, down, ψ
+    eta_dot_d: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)   # NED rates, ψ̇
+    eta_ddot_d: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    nu_d: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)        # u, v, w, r (body)
+    nu_dot_d: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    waiting: tuple[bool, bool, bool, bool] = (False, False, False, False)  # per η DOF (n, e, d, ψ)
+    moving: bool = False                  # the reference model is still travelling
+    reset_integrators: tuple[bool, bool, bool, bool] = (False, False, False, False)  # surge, sway, heave, yaw
+
+
+OFF_REFERENCE = Reference(control=(OFF, OFF, OFF, OFF))
+
+CommandHandler = Callable[["Context", Any, "Measurement"], dict]
+
+
+@dataclass
+class Mode(ABC):
+    """Base class. Subclasses set ``name``, ``doc`` and implement enter/step; ``commands`` maps a
+    command name to (payload type, handler) for commands that only make sense in this mode."""
+
+    name: str = "mode"
+    doc: str = ""
+    commands: dict[str, tuple[type, CommandHandler]] = field(default_factory=dict)
+    requires_armed: bool = True
+
+    def enter(self, ctx: "Context", m: "Measurement") -> None:
+        pass
+
+    @abstractmethod
+    def step(self, ctx: "Context", m: "Measurement") -> Reference:
+        """The reference for this step, from the measurement/estimate ``m``."""
+
+    def exit(self, ctx: "Context") -> None:
+        pass
+
+    def status(self) -> dict:
+        """Mode-specific telemetry (goes into state.guidance)."""
+        return {}
+
+    def reject(self, field_name: str, reason: str) -> None:
+        raise ValidationError(field_name, reason, "rejected")

@@ -1,0 +1,206 @@
+"""Dynamic positioning (thesis §4.1.1): hold or move to a set-point in north, east, down, heading.
+
+The set-point goes through the 3rd-order reference model (3.7) per DOF, optionally with nonlinear
+damping (3.8–3.9). Velocity and acceleration are saturated at the vehicle's limits: north/east as a
+pair in the body frame at the reference heading (forward and backward surge limits differ, Table
+4.1), down and heading on their own; heading always goes the short way round.
+
+Waiting ("feedback") algorithm (4.1–4.2), per DOF: when the vehicle trails its reference by more
+than t_stop along the direction of motion, that reference freezes (velocity and acceleration to
+zero) and the DOF's integrator is held at zero, until the lag is back under t_start; the reference
+then restarts from the vehicle's own velocity (the thesis's suggested alternative to restarting
+from rest). While frozen the reference is also kept within t_stop of the vehicle, so a vehicle that
+is pushed back (a current it cannot hold) never sees a position error — nor a force demand — that
+grows without bound; when it can move again it resumes from there.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from core.errors import ValidationError
+from core.modes.base import POSITION, Mode, Reference
+from core.params import Param, Registry
+from core.modes import dp_kernel as K
+from core.reference import third_order_matrices, wrap_pi
+from core.schemas import Empty, Setpoint
+
+DOFS = ("north", "east", "down", "heading")
+_UNITS = {"north": "m", "east": "m", "down": "m", "heading": "deg"}
+
+
+def declare(reg: Registry, vehicle) -> None:
+    for dof in DOFS:
+        omega = 0.3 if dof == "heading" else 0.2
+        reg.declare(
+            Param(f"dp.ref.omega.{dof}", omega, "rad/s", f"natural frequency of the {dof} reference model (3.7)", 0.01, 5.0),
+            Param(f"dp.ref.zeta.{dof}", 1.0, "", f"relative damping of the {dof} reference model (3.7)", 0.1, 5.0),
+            Param(f"dp.ref.delta.{dof}", 0.0, "", f"nonlinear damping δ of the {dof} reference (3.9); 0 = linear", 0.0, 100.0),
+        )
+        u = _UNITS[dof]
+        stop, start = (10.0, 5.0) if dof == "heading" else (1.0, 0.3)
+        reg.declare(
+            Param(f"dp.wait.t_stop.{dof}", stop, u, f"{dof} lag behind the reference that freezes it (4.1)", 0.01, 90.0 if u == "deg" else 50.0),
+            Param(f"dp.wait.t_start.{dof}", start, u, f"{dof} lag under which a frozen reference restarts (4.2)", 0.0, 90.0 if u == "deg" else 50.0),
+        )
+    reg.declare(
+        Param("dp.ref.power", 1.0, "", "exponent p of the nonlinear damping δ|η̇_d|^p η̇_d (3.9)", 0.1, 4.0),
+        Param("dp.wait.enabled", True, "", "waiting algorithm (4.1–4.2) on"),
+        Param("dp.max_setpoint_distance", 200.0, "m", "largest horizontal distance of a new set-point from the vehicle (typo guard)", 1.0, 10000.0),
+    )
+
+    def stop_above_start(values):
+        for dof in DOFS:
+            if values[f"dp.wait.t_start.{dof}"] >= values[f"dp.wait.t_stop.{dof}"]:
+                return (f"dp.wait.t_start.{dof}", f"t_start ({values[f'dp.wait.t_start.{dof}']:g}) must be below "
+                        f"t_stop ({values[f'dp.wait.t_stop.{dof}']:g}), thesis (4.2)")
+        return None
+
+    reg.constrain(stop_above_start)
+
+
+@dataclass
+class DPMode(Mode):
+    name: str = "dp"
+    doc: str = "dynamic positioning: hold or move to a north/east/down/heading set-point"
+    setpoint: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0, 0.0])
+    wait_events: int = 0
+    S: np.ndarray = field(default_factory=lambda: np.zeros((5, K.COLS)))   # see core.modes.dp_kernel
+    _wait_on: bool = True
+    _configured: tuple = ()
+
+    def __post_init__(self) -> None:
+        self.commands = {"setpoint": (Setpoint, self._cmd_setpoint), "hold": (Empty, self._cmd_hold)}
+
+    # --- life cycle ---------------------------------------------------------------------------
+    def enter(self, ctx, m) -> None:
+        self.hold_at(m)
+
+    def hold_at(self, m, setpoint=None) -> None:
+        """Start from the vehicle's present state; hold ``setpoint`` (default: where it is)."""
+        n, e, d, psi = m.eta[0], m.eta[1], m.eta[2], m.eta[5]
+        c, s = math.cos(psi), math.sin(psi)
+        S = self.S
+        S[:4, K.C_X] = (n, e, d, psi)
+        S[:4, K.C_X + 1] = (c * m.nu[0] - s * m.nu[1], s * m.nu[0] + c * m.nu[1], m.nu[2], m.nu[5])
+        S[:4, K.C_X + 2] = 0.0
+        S[:4, K.C_WAITING] = 0.0
+        self.setpoint = list(setpoint) if setpoint is not None else [n, e, d, psi]
+
+    # --- commands -----------------------------------------------------------------------------
+    def _cmd_hold(self, ctx, cmd: Empty, m) -> dict:
+        self.setpoint = [m.eta[0], m.eta[1], m.eta[2], m.eta[5]]
+        return {"setpoint": self._setpoint_out()}
+
+    def _cmd_setpoint(self, ctx, cmd: Setpoint, m) -> dict:
+        if all(x is None for x in (cmd.north, cmd.east, cmd.down, cmd.heading_deg)):
+            raise ValidationError("$", "give at least one of north, east, down, heading_deg", "missing_field")
+        sp = list(self.setpoint)
+        psi = m.eta[5]
+        if cmd.frame == "body":
+            if not cmd.relative:
+                raise ValidationError("frame", "a body-frame set-point must be relative (a jog from the set-point)")
+            fwd, stb = cmd.north or 0.0, cmd.east or 0.0
+            sp[0] += fwd * math.cos(psi) - stb * math.sin(psi)
+            sp[1] += fwd * math.sin(psi) + stb * math.cos(psi)
+        else:
+            if cmd.north is not None:
+                sp[0] = sp[0] + cmd.north if cmd.relative else cmd.north
+            if cmd.east is not None:
+                sp[1] = sp[1] + cmd.east if cmd.relative else cmd.east
+        if cmd.down is not None:
+            sp[2] = sp[2] + cmd.down if cmd.relative else cmd.down
+        if cmd.heading_deg is not None:
+            h = math.radians(cmd.heading_deg)
+            sp[3] = wrap_pi(sp[3] + h if cmd.relative else h)
+        max_depth = ctx.vehicle.max_depth
+        if sp[2] < 0.0:
+            raise ValidationError("down", f"{sp[2]:.2f} m is above the surface (down must be ≥ 0)", "out_of_range")
+        if sp[2] > max_depth:
+            raise ValidationError("down", f"{sp[2]:.1f} m is deeper than the vehicle's {max_depth:g} m", "out_of_range")
+        limit = ctx.params["dp.max_setpoint_distance"]
+        dist = math.hypot(sp[0] - m.eta[0], sp[1] - m.eta[1])
+        if dist > limit:
+            f = "north" if cmd.north is not None else "east"
+            raise ValidationError(f, f"set-point is {dist:.1f} m from the vehicle, more than dp.max_setpoint_distance "
+                                     f"= {limit:g} m", "out_of_range")
+        self.setpoint = sp
+        return {"setpoint": self._setpoint_out()}
+
+    def _setpoint_out(self) -> dict:
+        n, e, d, psi = self.setpoint
+        return {"north": n, "east": e, "down": d, "heading_deg": math.degrees(psi)}
+
+    # --- step -----------------------------------------------------------------------------------
+    def _configure(self, ctx) -> None:
+        p, h, S = ctx.params.values, ctx.h, self.S
+        for i, dof in enumerate(DOFS):
+            phi, gamma = third_order_matrices(p[f"dp.ref.omega.{dof}"], p[f"dp.ref.zeta.{dof}"], h)
+            S[i, K.C_PHI:K.C_PHI + 9] = phi.ravel()
+            S[i, K.C_GAMMA:K.C_GAMMA + 3] = gamma
+            S[i, K.C_DELTA] = p[f"dp.ref.delta.{dof}"]
+            scale = math.radians(1.0) if dof == "heading" else 1.0
+            S[i, K.C_T_STOP] = p[f"dp.wait.t_stop.{dof}"] * scale
+            S[i, K.C_T_START] = p[f"dp.wait.t_start.{dof}"] * scale
+        lim = ctx.limits
+        S[K.LIM_ROW, 0:9] = (lim.forward, lim.backward, lim.lateral, lim.vertical, lim.turn_rate,
+                             lim.accel_surge, lim.accel_sway, lim.accel_heave, lim.accel_yaw)
+        S[K.LIM_ROW, K.C_POWER] = p["dp.ref.power"]
+        S[K.LIM_ROW, K.C_H] = h
+        self._wait_on = p["dp.wait.enabled"]
+        if not self._wait_on:
+            S[:4, K.C_WAITING] = 0.0
+        self._configured = (ctx.params.version, h)
+
+    def step(self, ctx, m) -> Reference:
+        if self._configured != (ctx.params.version, ctx.h):
+            self._configure(ctx)
+        S, sp = self.S, self.setpoint
+        psi_d = S[3, K.C_X]
+        S[0, K.C_TARGET], S[1, K.C_TARGET], S[2, K.C_TARGET] = sp[0], sp[1], sp[2]
+        S[3, K.C_TARGET] = psi_d + wrap_pi(sp[3] - psi_d)          # the short way round
+        if self._wait_on:
+            eta, nu = m.eta, m.nu
+            c, s = math.cos(eta[5]), math.sin(eta[5])
+            S[:4, K.C_ETA] = (eta[0], eta[1], eta[2], eta[5])
+            S[:4, K.C_RATE] = (c * nu[0] - s * nu[1], s * nu[0] + c * nu[1], nu[2], nu[5])
+        K.dp_step(S, self._wait_on)
+        rows = S[:4].tolist()
+        (n, nd, ndd), (e, ed, edd), (d, dd, ddd), (y, yd, ydd) = (r[0:3] for r in rows)
+        w0, w1, w2, w3 = (r[K.C_WAITING] != 0.0 for r in rows)
+        if self._wait_on and (rows[0][K.C_TRANSITION] or rows[1][K.C_TRANSITION] or rows[2][K.C_TRANSITION]
+                              or rows[3][K.C_TRANSITION]):
+            self._report(ctx, rows)
+        moving = (abs(nd) + abs(ed) + abs(dd) + abs(yd) > 1e-4
+                  or abs(sp[0] - n) + abs(sp[1] - e) + abs(sp[2] - d) + abs(wrap_pi(sp[3] - y)) > 1e-3)
+        return Reference((POSITION, POSITION, POSITION, POSITION), (n, e, d, y), (nd, ed, dd, yd), (ndd, edd, ddd, ydd),
+                         waiting=(w0, w1, w2, w3), moving=moving, reset_integrators=(w0 or w1, w0 or w1, w2, w3))
+
+    @property
+    def waiting(self) -> list[bool]:
+        return [bool(w) for w in self.S[:4, K.C_WAITING]]
+
+    def lag(self) -> list[float]:
+        """Last measured lag per DOF (m, m, m, rad): the vehicle behind its reference."""
+        return self.S[:4, K.C_LAG].tolist()
+
+    def _report(self, ctx, rows) -> None:
+        for i, row in enumerate(rows):
+            dof, tr = DOFS[i], row[K.C_TRANSITION]
+            if tr == K.FROZE:
+                self.wait_events += 1
+                lag = row[K.C_LAG]
+                shown = math.degrees(lag) if dof == "heading" else lag
+                ctx.emit("info", f"waiting: {dof} reference frozen, vehicle {shown:.2f} {_UNITS[dof]} behind")
+            elif tr == K.RESTARTED:
+                ctx.emit("info", f"waiting: {dof} reference restarted")
+
+    def status(self) -> dict:
+        return {"setpoint": self._setpoint_out(), "waiting": self.waiting, "wait_events": self.wait_events}
+
+
+def make(vehicle) -> DPMode:
+    return DPMode()

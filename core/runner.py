@@ -1,0 +1,97 @@
+"""The two clocks core's step runs on.
+
+- :class:`LockStep`: simulated time, t = k·h, no sleeping — headless scenarios and benchmarks;
+  deterministic for a given vehicle, seed and command timeline.
+- :class:`RealTime`: monotonic deadlines at the loop rate; records how late each step started
+  (period error), how long it took, and the overruns (steps longer than the period: the next
+  deadline is then moved on rather than replayed in a burst).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from typing import Callable
+
+from core.loop import Core, StepRecord
+from core.schemas import Loop
+
+
+class LockStep:
+    def __init__(self, core: Core, h: float | None = None):
+        self.core = core
+        self.h = h or 1.0 / core.rate_hz
+        self.k = 0
+
+    @property
+    def t(self) -> float:
+        return self.k * self.h
+
+    def step(self) -> StepRecord:
+        rec = self.core.step(self.k * self.h)
+        self.k += 1
+        return rec
+
+    def run_until(self, t_end: float, on_step: Callable[[StepRecord], None] | None = None) -> StepRecord | None:
+        rec = None
+        n = round(t_end / self.h) - self.k
+        for _ in range(max(0, n)):
+            rec = self.step()
+            if on_step is not None:
+                on_step(rec)
+        return rec
+
+    def loop_stats(self) -> Loop:
+        return Loop(rate_hz=1.0 / self.h, lockstep=True)
+
+
+class RealTime:
+    """Runs ``core.step`` at ``core.rate_hz`` until :meth:`stop`; ``on_step(rec, loop)`` after each."""
+
+    def __init__(self, core: Core, on_step: Callable[[StepRecord, Loop], None] | None = None,
+                 clock: Callable[[], float] = time.monotonic):
+        self.core = core
+        self.on_step = on_step
+        self.clock = clock
+        self._stop = threading.Event()
+        self.overruns = 0
+        self.period_error_ms = 0.0
+        self.step_time_ms = 0.0
+        self.max_period_error_ms = 0.0
+        self.steps = 0
+
+    def stop(self) -> None:
+        self._stop.set()
+
+    def run(self) -> None:
+        clock = self.clock
+        t0 = clock()
+        deadline = t0
+        while not self._stop.is_set():
+            period = 1.0 / self.core.rate_hz
+            now = clock()
+            if now < deadline:
+                self._stop.wait(deadline - now)
+                if self._stop.is_set():
+                    break
+                now = clock()
+            self.period_error_ms = (now - deadline) * 1e3
+            self.max_period_error_ms = max(self.max_period_error_ms, self.period_error_ms)
+            rec = self.core.step(now - t0)
+            done = clock()
+            self.step_time_ms = (done - now) * 1e3
+            self.steps += 1
+            if self.on_step is not None:
+                self.on_step(rec, self.loop_stats())
+            after = clock()
+            deadline += period
+            if after - now > period:
+                self.overruns += 1
+            if after > deadline:
+                # do not replay missed steps in a burst: the next one starts on the next whole period
+                missed = int((after - deadline) / period) + 1
+                deadline += missed * period
+
+    def loop_stats(self) -> Loop:
+        return Loop(rate_hz=self.core.rate_hz, period_error_ms=round(self.period_error_ms, 3),
+                    step_time_ms=round(self.step_time_ms, 3), overruns=self.overruns)

@@ -1,0 +1,95 @@
+"""What every scenario needs: core + twin in lock-step, commands that must be accepted, a recorder."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from core.loop import Core, StepRecord
+from core.runner import LockStep
+from twin.twin import Twin
+from twin.vehicle import load_vehicle
+
+
+class ScenarioError(RuntimeError):
+    """The scenario could not run as written (a command it relies on was rejected)."""
+
+
+@dataclass
+class Recorder:
+    """Per-step arrays of what scenarios measure; ``arrays()`` stacks them once at the end."""
+
+    rows: dict[str, list] = field(default_factory=dict)
+
+    def __call__(self, rec: StepRecord) -> None:
+        r = self.rows
+        if not r:
+            for k in ("t", "eta", "nu", "eta_d", "eta_dot_d", "eta_ddot_d", "rpm_cmd", "thrust", "power",
+                      "waiting", "tau", "mode"):
+                r[k] = []
+        r["t"].append(rec.t)
+        r["eta"].append(rec.m.eta)
+        r["nu"].append(rec.m.nu)
+        r["eta_d"].append(rec.ref.eta_d)
+        r["eta_dot_d"].append(rec.ref.eta_dot_d)
+        r["eta_ddot_d"].append(rec.ref.eta_ddot_d)
+        r["rpm_cmd"].append(rec.rpm_cmd)
+        r["thrust"].append(rec.thrust)
+        r["power"].append(rec.power)
+        r["waiting"].append(rec.ref.waiting)
+        r["tau"].append(rec.tau)
+        r["mode"].append(rec.mode)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {k: np.asarray(v) for k, v in self.rows.items()}
+
+
+class Harness:
+    def __init__(self, vehicle: str = "minerva-thesis", rate_hz: float = 50.0):
+        self.vehicle = load_vehicle(vehicle)
+        self.twin = Twin(self.vehicle)
+        self.core = Core(self.vehicle, self.twin, h=1.0 / rate_hz)
+        self.runner = LockStep(self.core, 1.0 / rate_hz)
+        self.recorder = Recorder()
+        self.replies: list[dict] = []
+
+    def command(self, name: str, payload: dict | None = None) -> dict:
+        """Send a command, apply it on the next step, and insist it was accepted."""
+        out: list[dict] = []
+        self.core.submit(name, json.dumps(payload or {}), reply=lambda msg, ok: out.append(msg))
+        if not out:
+            self.step()
+        msg = out[0]
+        self.replies.append(msg)
+        if not msg["ok"]:
+            raise ScenarioError(f"{name} rejected: {msg['field']}: {msg['reason']}")
+        return msg
+
+    def step(self) -> StepRecord:
+        rec = self.runner.step()
+        self.recorder(rec)
+        return rec
+
+    def run_until(self, t_end: float) -> None:
+        while self.runner.t < t_end - 1e-9:
+            self.step()
+
+    @property
+    def t(self) -> float:
+        return self.runner.t
+
+
+def settle_time(t: np.ndarray, error: np.ndarray, tolerance: float) -> float | None:
+    """First time after which |error| stays within tolerance to the end (None if it never does)."""
+    outside = np.nonzero(np.abs(error) > tolerance)[0]
+    if len(outside) == 0:
+        return float(t[0])
+    last = outside[-1]
+    return None if last + 1 >= len(t) else float(t[last + 1])
+
+
+def wrap(a):
+    return (np.asarray(a) + math.pi) % (2 * math.pi) - math.pi

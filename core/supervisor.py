@@ -1,0 +1,85 @@
+"""The supervisor: which mode runs, whether the thrusters may turn, and the e-stop latch.
+
+Arming and e-stop live here and nowhere else, so no mode can bypass them: a disarmed or e-stopped
+vehicle runs the idle mode and its thrusters are written zero, whatever was asked.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from core.errors import ValidationError
+from core.modes.base import Mode, Reference
+from core.modes.idle import IdleMode
+
+
+@dataclass
+class Supervisor:
+    modes: dict[str, Mode]
+    current: Mode = field(init=False)
+    armed: bool = False
+    estop: bool = False
+
+    def __post_init__(self) -> None:
+        if "idle" not in self.modes:
+            self.modes = {"idle": IdleMode(), **self.modes}
+        self.current = self.modes["idle"]
+
+    @property
+    def mode(self) -> str:
+        return self.current.name
+
+    def command_kinds(self) -> dict[str, type]:
+        """Mode-specific command names and their payload types, from every mode."""
+        kinds: dict[str, type] = {}
+        for mode in self.modes.values():
+            for name, (kind, _) in mode.commands.items():
+                kinds[name] = kind
+        return kinds
+
+    def modes_for(self, command: str) -> list[str]:
+        return [n for n, m in self.modes.items() if command in m.commands]
+
+    def switch(self, ctx, name: str, m) -> str:
+        """Change mode (exit old, enter new); returns the previous mode's name."""
+        mode = self.modes.get(name)
+        if mode is None:
+            raise ValidationError("mode", f"unknown mode {name!r}; modes: {', '.join(self.modes)}", "unknown_mode")
+        if self.estop and mode.requires_armed:
+            raise ValidationError("mode", "e-stop is latched: send reset, then arm", "estop")
+        if mode.requires_armed and not self.armed:
+            raise ValidationError("mode", f"mode {name} drives the thrusters: arm first", "disarmed")
+        previous = self.current
+        if mode is previous:
+            return previous.name
+        previous.exit(ctx)
+        mode.enter(ctx, m)
+        self.current = mode
+        ctx.emit("mode", f"mode {previous.name} → {name}")
+        return previous.name
+
+    def arm(self) -> None:
+        if self.estop:
+            raise ValidationError("arm", "e-stop is latched: send reset first", "estop")
+        self.armed = True
+
+    def disarm(self, ctx) -> None:
+        self.armed = False
+        self._fall_back(ctx, "disarmed")
+
+    def trip_estop(self, ctx) -> None:
+        self.estop = True
+        self.armed = False
+        self._fall_back(ctx, "E-STOP")
+
+    def reset(self) -> None:
+        self.estop = False
+
+    def _fall_back(self, ctx, why: str) -> None:
+        if self.current.name != "idle":
+            self.current.exit(ctx)
+            ctx.emit("mode", f"mode {self.current.name} → idle ({why})")
+            self.current = self.modes["idle"]
+
+    def reference(self, ctx, m) -> Reference:
+        return self.current.step(ctx, m)

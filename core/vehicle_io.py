@@ -1,0 +1,42 @@
+"""The boundary between core and a vehicle: the simulated twin and hardware bridges implement it.
+
+Core calls ``read(t)`` once per step and ``write(t, rpm)`` once per step, nothing else; anything a
+vehicle can do beyond that (a twin's current, a bridge's link state) is an optional capability.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple, Protocol, runtime_checkable
+
+
+class Measurement(NamedTuple):
+    """What the vehicle reports at time ``t`` (s): NED pose η, body velocities ν, shaft speeds."""
+
+    t: float
+    eta: tuple[float, float, float, float, float, float]   # north, east, down (m), roll, pitch, yaw (rad)
+    nu: tuple[float, float, float, float, float, float]    # u, v, w (m/s), p, q, r (rad/s)
+    rpm: tuple[float, ...]                                 # actual shaft speed per thruster
+    position_valid: bool = True
+    velocity_valid: bool = True
+    heading_valid: bool = True
+    depth_valid: bool = True
+
+
+@runtime_checkable
+class VehicleIO(Protocol):
+    name: str
+
+    def read(self, t: float) -> Measurement: ...
+
+    def write(self, t: float, rpm: tuple[float, ...]) -> None: ...
+
+    def close(self) -> None: ...
+
+
+@runtime_checkable
+class SupportsCurrent(Protocol):
+    """A simulated vehicle whose ocean current can be set (NED, constant, irrotational)."""
+
+    def set_current(self, speed: float, direction_deg: float, down: float = 0.0) -> None: ...
+
+    def current(self) -> tuple[float, float, float]: ...

@@ -71,10 +71,19 @@ class Core:
         self.allocator = Allocator(vehicle)
         all_modes = mode_registry.make_all(vehicle) + list(modes or [])
         self.supervisor = Supervisor({m.name: m for m in all_modes})
+        self.filters = mode_registry.make_filters(vehicle)
         self.queue = CommandQueue()
         self.ctx = Context(vehicle=vehicle, params=self.params, limits=Limits.from_registry(self.params),
                            h=h or 1.0 / self.params["loop.rate_hz"])
         self.kinds = {**CORE_COMMANDS, **self.supervisor.command_kinds()}
+        self._filter_commands = {}
+        self.documents: dict[str, Callable] = {}
+        for owner in [*self.supervisor.modes.values(), *self.filters]:
+            self.documents.update(owner.documents)
+        for f in self.filters:
+            for name, (kind, handler) in f.commands.items():
+                self.kinds[name] = kind
+                self._filter_commands[name] = handler
         self.step_count = 0
         self.t = None
         self.energy_j = [0.0] * len(vehicle.thrusters)
@@ -163,6 +172,11 @@ class Core:
                                       "not_supported")
             self.io.set_current(p.speed, p.direction_deg, p.down)
             return {"current": list(self.io.current())}
+        if name in self._filter_commands:
+            return self._filter_commands[name](ctx, p, m)
+        anywhere = sup.global_handler(name)
+        if anywhere is not None:
+            return anywhere(ctx, p, m)
         handler = sup.current.commands.get(name)
         if handler is None:
             wanted = sup.modes_for(name)
@@ -185,6 +199,17 @@ class Core:
         self._configure(changed)
         return {"changed": sorted(changed), "values": checked, "version": self.params.version}
 
+    def _switch_requested(self, m: Measurement) -> None:
+        request, self.ctx.mode_request = self.ctx.mode_request, None
+        try:
+            self.supervisor.switch(self.ctx, request, m)
+        except ValidationError as exc:
+            self.ctx.emit("alarm", f"mode change to {request} refused: {exc.reason}")
+
+    @property
+    def avoidance_active(self) -> bool:
+        return any(f.active for f in self.filters)
+
     # --- the step ---------------------------------------------------------------------------------
     def step(self, t: float) -> StepRecord:
         ctx = self.ctx
@@ -202,14 +227,14 @@ class Core:
             except ValidationError as exc:
                 self._answer(cmd, None, exc)
         sup = self.supervisor
-        ref = sup.reference(ctx, m)
         if ctx.mode_request:
-            request, ctx.mode_request = ctx.mode_request, None
-            try:
-                sup.switch(ctx, request, m)
-                ref = sup.reference(ctx, m)
-            except ValidationError as exc:
-                ctx.emit("alarm", f"mode change to {request} refused: {exc.reason}")
+            self._switch_requested(m)
+        ref = sup.reference(ctx, m)
+        if ctx.mode_request:                  # the mode finished (e.g. mission done → dp hold)
+            self._switch_requested(m)
+            ref = sup.reference(ctx, m)
+        for f in self.filters:
+            ref = f.apply(ctx, m, ref, sup.mode)
         ctrl = self.controller
         tau_d = ctrl.step(ref, m.eta, m.nu, h)
         alloc = self.allocator.solve(tau_d)

@@ -36,6 +36,9 @@ class CoreServer:
             session.declare_queryable(k["params"], self._on_params),
             session.declare_queryable(k["state"], self._on_state_query),
         ]
+        prefix = f"rov/{core.vehicle_id}"
+        for name, view in core.documents.items():
+            self._declared.append(session.declare_queryable(f"{prefix}/{name}", self._document_handler(view)))
         core.listeners_event.append(self._on_event)
         self.token = session.liveliness().declare_token(k["alive"] + "/core")
 
@@ -76,6 +79,13 @@ class CoreServer:
         else:
             query.reply(query.key_expr, latest, encoding=JSON)
         query.drop()
+
+    @staticmethod
+    def _document_handler(view):
+        def handler(query: zenoh.Query) -> None:
+            query.reply(query.key_expr, encode(view()), encoding=JSON)
+            query.drop()
+        return handler
 
     def _on_event(self, ev: dict) -> None:
         self.pub_event.put(encode(Event(**ev)))

@@ -30,12 +30,18 @@ class Supervisor:
         return self.current.name
 
     def command_kinds(self) -> dict[str, type]:
-        """Mode-specific command names and their payload types, from every mode."""
+        """Mode command names and their payload types, from every mode."""
         kinds: dict[str, type] = {}
         for mode in self.modes.values():
-            for name, (kind, _) in mode.commands.items():
+            for name, (kind, _) in {**mode.commands, **mode.global_commands}.items():
                 kinds[name] = kind
         return kinds
+
+    def global_handler(self, name: str):
+        for mode in self.modes.values():
+            if name in mode.global_commands:
+                return mode.global_commands[name][1]
+        return None
 
     def modes_for(self, command: str) -> list[str]:
         return [n for n, m in self.modes.items() if command in m.commands]

@@ -21,7 +21,14 @@ def state_message(core: Core, rec: StepRecord, loop: Loop) -> State:
         rpm_cmd=list(rec.rpm_cmd), rpm=list(m.rpm), thrust=list(rec.thrust), power=list(rec.power),
         energy_wh=energy_wh, energy_total_wh=sum(energy_wh), thrusters=core.vehicle.thruster_names,
         flags=Flags(reference_moving=ref.moving, waiting=list(ref.waiting), saturated=list(rec.saturated),
-                    dof_saturated=list(rec.dof_saturated),
+                    dof_saturated=list(rec.dof_saturated), avoidance_active=core.avoidance_active,
                     sensor_fault=not (m.position_valid and m.velocity_valid and m.heading_valid and m.depth_valid)),
-        loop=loop, current=current, guidance=core.supervisor.current.status(), alarms=sorted(core.alarms),
+        loop=loop, current=current, guidance=_guidance(core), alarms=sorted(core.alarms),
     )
+
+
+def _guidance(core: Core) -> dict:
+    out = dict(core.supervisor.current.status())
+    for f in core.filters:
+        out[f.name] = f.status()
+    return out

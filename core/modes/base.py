@@ -39,6 +39,7 @@ class Reference:
     waiting: tuple[bool, bool, bool, bool] = (False, False, False, False)  # per η DOF (n, e, d, ψ)
     moving: bool = False                  # the reference model is still travelling
     reset_integrators: tuple[bool, bool, bool, bool] = (False, False, False, False)  # surge, sway, heave, yaw
+    target: tuple[float, float] | None = None   # (north, east) the mode is heading for, for the avoidance filter
 
 
 OFF_REFERENCE = Reference(control=(OFF, OFF, OFF, OFF))
@@ -48,12 +49,19 @@ CommandHandler = Callable[["Context", Any, "Measurement"], dict]
 
 @dataclass
 class Mode(ABC):
-    """Base class. Subclasses set ``name``, ``doc`` and implement enter/step; ``commands`` maps a
-    command name to (payload type, handler) for commands that only make sense in this mode."""
+    """Base class. Subclasses set ``name``, ``doc`` and implement enter/step.
+
+    ``commands`` maps a command name to (payload type, handler) for commands that only make sense
+    while this mode runs; ``global_commands`` are accepted in any mode (e.g. ``mission`` loads a
+    mission and asks for this mode via ``ctx.mode_request``). ``documents`` are read-only JSON views
+    core serves as queryables on ``rov/<id>/<name>`` (e.g. ``mission``).
+    """
 
     name: str = "mode"
     doc: str = ""
     commands: dict[str, tuple[type, CommandHandler]] = field(default_factory=dict)
+    global_commands: dict[str, tuple[type, CommandHandler]] = field(default_factory=dict)
+    documents: dict[str, Callable[[], Any]] = field(default_factory=dict)
     requires_armed: bool = True
 
     def enter(self, ctx: "Context", m: "Measurement") -> None:
@@ -72,3 +80,24 @@ class Mode(ABC):
 
     def reject(self, field_name: str, reason: str) -> None:
         raise ValidationError(field_name, reason, "rejected")
+
+
+class ReferenceFilter(ABC):
+    """Last in the guidance chain (thesis Fig. 6.1): may change any mode's reference, e.g. to steer
+    around obstacles. ``commands`` are accepted in every mode; ``documents`` as for modes."""
+
+    name = "filter"
+    commands: dict[str, tuple[type, CommandHandler]] = {}
+    documents: dict[str, Callable[[], Any]] = {}
+
+    @abstractmethod
+    def apply(self, ctx: "Context", m: "Measurement", ref: Reference, mode: str) -> Reference:
+        """The reference to use instead of ``ref`` (``ref`` itself when nothing is to be done)."""
+
+    @property
+    def active(self) -> bool:
+        """True while the filter is changing the reference (lights the HMI's LED)."""
+        return False
+
+    def status(self) -> dict:
+        return {}

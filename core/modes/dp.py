@@ -177,7 +177,8 @@ class DPMode(Mode):
         moving = (abs(nd) + abs(ed) + abs(dd) + abs(yd) > 1e-4
                   or abs(sp[0] - n) + abs(sp[1] - e) + abs(sp[2] - d) + abs(wrap_pi(sp[3] - y)) > 1e-3)
         return Reference((POSITION, POSITION, POSITION, POSITION), (n, e, d, y), (nd, ed, dd, yd), (ndd, edd, ddd, ydd),
-                         waiting=(w0, w1, w2, w3), moving=moving, reset_integrators=(w0 or w1, w0 or w1, w2, w3))
+                         waiting=(w0, w1, w2, w3), moving=moving, reset_integrators=(w0 or w1, w0 or w1, w2, w3),
+                         target=(sp[0], sp[1]))
 
     @property
     def waiting(self) -> list[bool]:

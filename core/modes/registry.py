@@ -1,27 +1,35 @@
-"""Which guidance modes core has. A mode module provides ``declare(reg, vehicle)`` for its
-parameters and ``make(vehicle) -> Mode``; adding a mode is one line in ``MODE_MODULES``."""
+"""Which guidance modes and reference filters core has.
+
+A mode module provides ``declare(reg, vehicle)`` for its parameters and ``make(vehicle) -> Mode``;
+a filter module ``declare`` and ``make_filter(vehicle) -> ReferenceFilter``. Adding one is one line
+in ``MODE_MODULES`` or ``FILTER_MODULES``."""
 
 from __future__ import annotations
 
 import importlib
 
-from core.modes.base import Mode
+from core.modes.base import Mode, ReferenceFilter
 from core.params import Registry
 from twin.vehicle import Vehicle
 
 MODE_MODULES = (
     "core.modes.dp",
 )
+FILTER_MODULES: tuple[str, ...] = ()
 
 
-def _modules():
-    return [importlib.import_module(name) for name in MODE_MODULES]
+def _modules(names) -> list:
+    return [importlib.import_module(name) for name in names]
 
 
 def declare_all(reg: Registry, vehicle: Vehicle) -> None:
-    for module in _modules():
+    for module in _modules(MODE_MODULES + FILTER_MODULES):
         module.declare(reg, vehicle)
 
 
 def make_all(vehicle: Vehicle) -> list[Mode]:
-    return [module.make(vehicle) for module in _modules()]
+    return [module.make(vehicle) for module in _modules(MODE_MODULES)]
+
+
+def make_filters(vehicle: Vehicle) -> list[ReferenceFilter]:
+    return [module.make_filter(vehicle) for module in _modules(FILTER_MODULES)]

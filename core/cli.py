@@ -154,9 +154,10 @@ def cmd_twin(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    from core.bench import main as bench_main
+    import importlib
 
-    return bench_main(["--json"] if args.json else [])
+    module = {"loop": "core.bench", "vfh": "core.avoidance.bench", "hmi": "hmi.bench"}[args.which]
+    return importlib.import_module(module).main(["--json"] if args.json else [])
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -228,8 +229,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(fn=cmd_twin)
 
-    p = sub.add_parser("bench", help="closed-loop benchmark (µs per step, real-time factor)",
-                       description="600 s of DP transits in lock-step at the default rates; prints µs/step.")
+    p = sub.add_parser("bench", help="benchmarks: closed loop (default), vfh, hmi",
+                       description="loop: 600 s of DP transits in lock-step at the default rates (µs/step, "
+                                   "real-time factor); vfh: VFH update time; hmi: telemetry-to-browser latency.")
+    p.add_argument("which", nargs="?", choices=["loop", "vfh", "hmi"], default="loop", help="which benchmark (default loop)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(fn=cmd_bench)
     return ap

@@ -3,7 +3,8 @@
     η̇ = J(η) ν
     M ν̇ + C_RB(ν) ν + C_A(ν_r) ν_r + D(ν_r) ν_r + g(η) = τ + M_A ν̇_c      (Fossen 2011, §10.3)
 
-with ν_r = ν − ν_c, ν_c the constant NED current seen in the body frame (irrotational), and
+with ν_r = ν − ν_c, ν_c the constant NED current seen in the body frame (irrotational),
+buoyancy reduced to the submerged fraction of the vehicle's height at the surface, and
 ν̇_c = [−ω × v_c; 0] because that body-frame current turns with the vehicle. Coriolis terms use the
 momentum form C(ν)ν = [ω × p₁; v × p₁ + ω × p₂], p = Mν (Fossen 2011, Thm 3.2), valid for any
 symmetric M. Thrust is held over each sub-step (the shaft speed moves on the thruster time scale,
@@ -34,8 +35,8 @@ T_DIR, T_POS = 15, 18                   # unit direction, position (3 each)
 T_COLS = 21
 
 # Layout of the scalar table ``body``.
-B_W, B_B, B_RG, B_RB, B_TAU_N, B_RATE, B_MAX_RPM, B_MODEL = 0, 1, 2, 5, 8, 9, 10, 11
-B_COLS = 12
+B_W, B_B, B_RG, B_RB, B_TAU_N, B_RATE, B_MAX_RPM, B_MODEL, B_HEIGHT = 0, 1, 2, 5, 8, 9, 10, 11, 12
+B_COLS = 13
 MODEL_NOMINAL, MODEL_ADVANCE = 0.0, 1.0
 
 
@@ -95,8 +96,13 @@ def _derivative(x, tau, vc_n, body, mrb, madd, minv, dl, dq, out):
     f3 += (dl[3] + dq[3] * abs(p)) * p
     f4 += (dl[4] + dq[4] * abs(q)) * q
     f5 += (dl[5] + dq[5] * abs(r)) * r
-    # restoring forces g(η) (Fossen 4.6)
+    # restoring forces g(η) (Fossen 4.6); near the surface only the submerged part of the frame
+    # gives buoyancy, so a positively buoyant vehicle left alone floats instead of flying
     W, B = body[B_W], body[B_B]
+    height = body[B_HEIGHT]
+    submerged = (x[2] + 0.5 * height) / height
+    if submerged < 1.0:
+        B *= max(submerged, 0.0)
     xg, yg, zg = body[B_RG], body[B_RG + 1], body[B_RG + 2]
     xb, yb, zb = body[B_RB], body[B_RB + 1], body[B_RB + 2]
     wb = W - B
@@ -250,6 +256,7 @@ def pack(vehicle) -> np.ndarray:
     body[B_RATE] = vehicle.thruster_rate_limit
     body[B_MAX_RPM] = vehicle.max_rpm
     body[B_MODEL] = MODEL_ADVANCE if vehicle.thrust_model == "advance_ratio" else MODEL_NOMINAL
+    body[B_HEIGHT] = vehicle.dimensions[2]
     thr = np.zeros((len(vehicle.thrusters), T_COLS))
     for i, t in enumerate(vehicle.thrusters):
         c = PropellerCoefficients.of(t, vehicle.rho)

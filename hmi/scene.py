@@ -1,0 +1,126 @@
+"""The shared 3D scene: the vehicle, its desired pose as a ghost, trail, thrust jets, path, seabed.
+
+The scene is in NED with the up direction set to −z, so core's η goes in unchanged and the mesh,
+built in the body frame (x forward, y starboard, z down), needs no conversion.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+
+import numpy as np
+import viser
+
+TRAIL_POINTS = 900
+JET_SCALE_M_PER_N = 0.01         # a 100 N thrust draws a 1 m jet
+
+
+def quat_wxyz(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
+    """Unit quaternion of the ZYX Euler angles (Fossen 2.2.2), as viser wants it."""
+    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
+    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
+    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
+    return (cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy)
+
+
+class VehicleScene:
+    def __init__(self, server: viser.ViserServer, vehicle, mesh_glb: bytes, ghost_glb: bytes,
+                 seabed_depth: float = 30.0):
+        self.server = server
+        self.vehicle = vehicle
+        sc = server.scene
+        sc.set_up_direction("-z")
+        sc.add_light_hemisphere("/light/sky", sky_color=(200, 220, 255), ground_color=(20, 40, 60), intensity=1.2)
+        sc.add_light_directional("/light/sun", intensity=1.5, position=(0.0, 0.0, -50.0))
+        self.surface = sc.add_grid("/world/surface", width=200.0, height=200.0, plane="xy", position=(0.0, 0.0, 0.0),
+                                   cell_color=(120, 170, 220), section_color=(60, 120, 200), cell_size=5.0,
+                                   section_size=25.0)
+        self.seabed = sc.add_grid("/world/seabed", width=200.0, height=200.0, plane="xy",
+                                  position=(0.0, 0.0, seabed_depth), cell_color=(150, 130, 100),
+                                  section_color=(110, 90, 60), cell_size=1.0, section_size=10.0)
+        sc.add_label("/world/north", "N ↑", position=(12.0, 0.0, 0.0))
+        self.body = sc.add_frame("/vehicle", show_axes=False)
+        self.mesh = sc.add_glb("/vehicle/mesh", mesh_glb)
+        self.ghost = sc.add_glb("/ghost", ghost_glb)
+        self.setpoint = sc.add_frame("/setpoint", axes_length=0.8, axes_radius=0.03, origin_radius=0.06)
+        self.depth_line = sc.add_line_segments("/vehicle_depth", np.zeros((1, 2, 3)), colors=(255, 200, 0),
+                                               thickness=1.5, thickness_units="screen")
+        self.depth_label = sc.add_label("/vehicle/depth_label", "", position=(0.0, 0.0, -0.9))
+        self.trail = sc.add_line_segments("/trail", np.zeros((1, 2, 3)), colors=(0, 200, 255), thickness=2.0,
+                                          thickness_units="screen")
+        n = len(vehicle.thrusters)
+        self._thr_pos = np.array([t.position for t in vehicle.thrusters])
+        self._thr_dir = np.array([t.direction for t in vehicle.thrusters])
+        self.jets = sc.add_line_segments("/vehicle/jets", np.zeros((n, 2, 3)), colors=np.zeros((n, 2, 3), np.uint8),
+                                         thickness=4.0, thickness_units="screen")
+        self.path = sc.add_line_segments("/path", np.zeros((1, 2, 3)), colors=(255, 120, 0), thickness=2.5,
+                                         thickness_units="screen", visible=False)
+        self._trail: deque = deque(maxlen=TRAIL_POINTS)
+        self._last_trail_point = None
+
+    # --- updates (HMI update thread) -------------------------------------------------------------
+    def update_pose(self, s: dict) -> None:
+        eta, eta_d = s["eta"], s["eta_d"]
+        self.body.position = (eta[0], eta[1], eta[2])
+        self.body.wxyz = quat_wxyz(eta[3], eta[4], eta[5])
+        self.ghost.position = (eta_d[0], eta_d[1], eta_d[2])
+        self.ghost.wxyz = quat_wxyz(0.0, 0.0, eta_d[3])
+        sp = s.get("guidance", {}).get("setpoint")
+        if sp:
+            self.setpoint.visible = True
+            self.setpoint.position = (sp["north"], sp["east"], sp["down"])
+            self.setpoint.wxyz = quat_wxyz(0.0, 0.0, math.radians(sp["heading_deg"]))
+        else:
+            self.setpoint.visible = False
+        self.depth_line.points = np.array([[[eta[0], eta[1], eta[2]], [eta[0], eta[1], 0.0]]])
+        p = (eta[0], eta[1], eta[2])
+        if self._last_trail_point is None or sum((a - b) ** 2 for a, b in zip(p, self._last_trail_point)) > 0.01:
+            self._trail.append(p)
+            self._last_trail_point = p
+
+    def update_slow(self, s: dict) -> None:
+        """Things that need not move at 30 Hz: the trail, thrust jets, depth label."""
+        if len(self._trail) >= 2:
+            pts = np.array(self._trail)
+            self.trail.points = np.stack([pts[:-1], pts[1:]], axis=1)
+        thrust = np.asarray(s["thrust"], dtype=float)
+        start = self._thr_pos
+        end = start - self._thr_dir * (thrust * JET_SCALE_M_PER_N)[:, None]      # the jet leaves backwards
+        self.jets.points = np.stack([start, end], axis=1)
+        colors = np.where(thrust[:, None] >= 0, np.array([[40, 220, 90]]), np.array([[230, 60, 60]])).astype(np.uint8)
+        self.jets.colors = np.repeat(colors[:, None, :], 2, axis=1)
+        self.depth_label.text = f"{s['eta'][2]:.1f} m"
+
+    def clear_trail(self) -> None:
+        self._trail.clear()
+        self._last_trail_point = None
+
+    def set_path(self, points: np.ndarray | None, color=(255, 120, 0)) -> None:
+        """Draw a path (N × 3 NED points) or hide it; modes with waypoints call this."""
+        if points is None or len(points) < 2:
+            self.path.visible = False
+            return
+        pts = np.asarray(points, dtype=float)
+        self.path.points = np.stack([pts[:-1], pts[1:]], axis=1)
+        self.path.colors = color
+        self.path.visible = True
+
+
+def camera_preset(client: viser.ClientHandle, preset: str, eta) -> None:
+    """Point this browser's camera: "free" (orbit, behind and above), "top" (north up), "chase"."""
+    n, e, d, psi = eta[0], eta[1], eta[2], eta[5]
+    cam = client.camera
+    if preset == "top":
+        cam.up_direction = (1.0, 0.0, 0.0)        # north at the top of the screen
+        cam.position = (n - 0.001, e, d - 35.0)
+        cam.look_at = (n, e, d)
+    elif preset == "chase":
+        cam.up_direction = (0.0, 0.0, -1.0)
+        cam.position = (n - 5.0 * math.cos(psi), e - 5.0 * math.sin(psi), d - 2.0)
+        cam.look_at = (n + 2.0 * math.cos(psi), e + 2.0 * math.sin(psi), d)
+    else:
+        cam.up_direction = (0.0, 0.0, -1.0)
+        cam.position = (n - 8.0, e - 8.0, d - 6.0)
+        cam.look_at = (n, e, d)

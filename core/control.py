@@ -20,7 +20,7 @@ import numpy as np
 
 from core.modes.base import OFF, POSITION, Reference
 from core.params import Param, Registry
-from core.reference import wrap_pi
+from core.angles import wrap_pi
 from twin.vehicle import Vehicle
 
 DOFS = ("surge", "sway", "heave", "yaw")

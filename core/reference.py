@@ -8,10 +8,10 @@ state after each step. Per-step work is a handful of float multiplies (no numpy 
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from scipy.linalg import expm
+
+from core.angles import wrap_pi  # noqa: F401  (re-exported: reference users wrap headings)
 
 
 def zoh(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
@@ -110,14 +110,6 @@ class SecondOrderReference:
         v, a = self.v, self.a
         self.v = p[0] * v + p[1] * a + g[0] * r
         self.a = p[2] * v + p[3] * a + g[1] * r
-
-
-def wrap_pi(angle: float) -> float:
-    """Angle in (−π, π]."""
-    a = math.fmod(angle + math.pi, 2.0 * math.pi)
-    if a <= 0.0:
-        a += 2.0 * math.pi
-    return a - math.pi
 
 
 def waiting_lag(eta_d: float, eta: float, direction: float) -> float:

@@ -31,12 +31,13 @@ EVERY_GRAPHS, EVERY_STATUS, EVERY_SLOW = 6, 8, 15     # in fast ticks: 5 Hz, ~4 
 
 
 def _mesh_bytes(name: str) -> bytes:
+    """The shipped GLB (``static/meshes/<name>.glb``), rebuilt from the vehicle file if missing."""
     path = static_path("meshes", f"{name}.glb")
-    if not path.is_file():
-        from hmi.mesh import load_glb_bytes
+    if path.is_file():
+        return path.read_bytes()
+    from hmi.mesh import load_glb_bytes
 
-        return load_glb_bytes("minerva") if name == "minerva" else load_glb_bytes()
-    return path.read_bytes()
+    return load_glb_bytes(name)
 
 
 def remove_share_tunnel(server: viser.ViserServer) -> None:

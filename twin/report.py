@@ -41,7 +41,7 @@ def full_thrust(vehicle: Vehicle, dof: str, sign: float) -> tuple[np.ndarray, fl
 def _steady_speed(vehicle: Vehicle, forces: np.ndarray, index: int, seconds: float = 90.0) -> float:
     coeffs = coefficients(vehicle)
     rpm = [rpm_for_thrust(float(f), c.c_thrust_pos, c.c_thrust_neg) for f, c in zip(forces, coeffs)]
-    twin = Twin(vehicle)
+    twin = Twin(vehicle, eta0=(0.0, 0.0, 100.0, 0.0, 0.0, 0.0))     # deep: no surface in the way
     twin.write(0.0, rpm)
     dt, t = 0.02, 0.0
     m = twin.read(0.0)

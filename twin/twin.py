@@ -36,10 +36,16 @@ class Twin:
         self.x, self.rpm, self.energy_j = self.s[layout["x"]], self.s[layout["rpm"]], self.s[layout["energy"]]
         self.thrust, self.power, self.tau = self.s[layout["thrust"]], self.s[layout["power"]], self.s[layout["tau"]]
         self.rpm_cmd, self.current_ned = self.s[layout["rpm_cmd"]], self.s[layout["current"]]
-        if eta0 is not None:
-            self.x[:6] = eta0
+        # by default the vehicle floats at the surface, as it is before a dive
+        self.x[:6] = eta0 if eta0 is not None else (0.0, 0.0, self.floating_depth(), 0.0, 0.0, 0.0)
         self._work = np.zeros((5, 12))
         self.t = t0
+
+    def floating_depth(self) -> float:
+        """Depth of CO where the submerged part of the frame carries the weight (kernel's surface model)."""
+        v = self.vehicle
+        height = v.dimensions[2]
+        return height * min(1.0, v.weight / v.buoyancy) - 0.5 * height
 
     # --- VehicleIO -------------------------------------------------------------------------
     def read(self, t: float) -> Measurement:

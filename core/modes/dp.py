@@ -25,7 +25,8 @@ from core.errors import ValidationError
 from core.modes.base import POSITION, Mode, Reference
 from core.params import Param, Registry
 from core.modes import dp_kernel as K
-from core.reference import third_order_matrices, wrap_pi
+from core.angles import wrap_pi
+from core.reference import third_order_matrices
 from core.schemas import Empty, Setpoint
 
 DOFS = ("north", "east", "down", "heading")

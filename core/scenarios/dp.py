@@ -7,9 +7,10 @@ import math
 import numpy as np
 
 from core.scenarios import scenario
-from core.scenarios.harness import Harness, settle_time, wrap
+from core.scenarios.harness import START_DEPTH_M, Harness, settle_time, wrap
 
-SETPOINT = {"north": 10.0, "east": 5.0, "down": 2.0, "heading_deg": 90.0}
+# from rest at (0, 0, START_DEPTH_M), heading 0: 10 m north, 5 m east, 2 m down, heading 90°
+SETPOINT = {"north": 10.0, "east": 5.0, "down": START_DEPTH_M + 2.0, "heading_deg": 90.0}
 POS_TOL, HEADING_TOL_DEG = 0.2, 2.0
 DOFS = ("north", "east", "down", "heading")
 
@@ -43,7 +44,7 @@ def _start(h: Harness) -> None:
     h.command("setpoint", SETPOINT)
 
 
-@scenario("dp-step", "DP from rest to 10 m north, 5 m east, 2 m down, 90° heading (§4.1.1): settle, "
+@scenario("dp-step", "DP from rest to 10 m north, 5 m east, 2 m deeper, 90° heading (§4.1.1): settle, "
                      "overshoot, energy, RPM, reference limits")
 def dp_step() -> dict:
     h = Harness()
@@ -52,7 +53,7 @@ def dp_step() -> dict:
     a = h.recorder.arrays()
     err = _errors(a, SETPOINT)
     t = a["t"]
-    start = np.array([0.0, 0.0, 0.0, 0.0])
+    start = np.array([0.0, 0.0, START_DEPTH_M, 0.0])
     target = np.array([SETPOINT["north"], SETPOINT["east"], SETPOINT["down"], SETPOINT["heading_deg"]])
     direction = np.sign(target - start)
     overshoot = {d: round(float(max(0.0, (err[:, i] * direction[i]).max())), 4) for i, d in enumerate(DOFS)}

@@ -47,10 +47,14 @@ class Recorder:
         return {k: np.asarray(v) for k, v in self.rows.items()}
 
 
+START_DEPTH_M = 10.0     # scenarios start submerged, clear of the surface
+
+
 class Harness:
-    def __init__(self, vehicle: str = "minerva-thesis", rate_hz: float = 50.0):
+    def __init__(self, vehicle: str = "minerva-thesis", rate_hz: float = 50.0,
+                 eta0=(0.0, 0.0, START_DEPTH_M, 0.0, 0.0, 0.0)):
         self.vehicle = load_vehicle(vehicle)
-        self.twin = Twin(self.vehicle)
+        self.twin = Twin(self.vehicle, eta0=eta0)
         self.core = Core(self.vehicle, self.twin, h=1.0 / rate_hz)
         self.runner = LockStep(self.core, 1.0 / rate_hz)
         self.recorder = Recorder()

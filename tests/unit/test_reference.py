@@ -7,7 +7,8 @@ import pytest
 from scipy import signal
 
 from core.modes import dp_kernel as K
-from core.reference import SecondOrderReference, ThirdOrderReference, third_order_matrices, wrap_pi
+from core.angles import wrap_pi
+from core.reference import SecondOrderReference, ThirdOrderReference, third_order_matrices
 
 
 def analytic_third_order(omega, zeta, t):

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import threading
 import time
+from collections import deque
 from typing import Callable
 
 from core.loop import Core, StepRecord
@@ -45,6 +46,10 @@ class LockStep:
         return Loop(rate_hz=1.0 / self.h, lockstep=True)
 
 
+STATS_WINDOW = 500          # steps (10 s at 50 Hz) behind the published period-error statistics
+STATS_EVERY = 25            # recomputed every … steps (a sort of 500 floats, not per step)
+
+
 class RealTime:
     """Runs ``core.step`` at ``core.rate_hz`` until :meth:`stop`; ``on_step(rec, loop)`` after each."""
 
@@ -59,6 +64,8 @@ class RealTime:
         self.step_time_ms = 0.0
         self.max_period_error_ms = 0.0
         self.steps = 0
+        self._errors: deque = deque(maxlen=STATS_WINDOW)
+        self._stats = (0.0, 0.0, 0.0)
 
     def stop(self) -> None:
         self._stop.set()
@@ -77,6 +84,11 @@ class RealTime:
                 now = clock()
             self.period_error_ms = (now - deadline) * 1e3
             self.max_period_error_ms = max(self.max_period_error_ms, self.period_error_ms)
+            self._errors.append(self.period_error_ms)
+            if self.steps % STATS_EVERY == 0:
+                ordered = sorted(self._errors)
+                self._stats = (sum(ordered) / len(ordered), ordered[min(len(ordered) - 1, int(0.99 * len(ordered)))],
+                               ordered[-1])
             rec = self.core.step(now - t0)
             done = clock()
             self.step_time_ms = (done - now) * 1e3
@@ -93,5 +105,8 @@ class RealTime:
                 deadline += missed * period
 
     def loop_stats(self) -> Loop:
+        mean, p99, worst = self._stats
         return Loop(rate_hz=self.core.rate_hz, period_error_ms=round(self.period_error_ms, 3),
-                    step_time_ms=round(self.step_time_ms, 3), overruns=self.overruns)
+                    step_time_ms=round(self.step_time_ms, 3), overruns=self.overruns,
+                    period_error_mean_ms=round(mean, 3), period_error_p99_ms=round(p99, 3),
+                    period_error_max_ms=round(worst, 3))

@@ -14,8 +14,9 @@ from twin.vehicle import Vehicle
 
 MODE_MODULES = (
     "core.modes.dp",
+    "core.modes.avoid",
 )
-FILTER_MODULES: tuple[str, ...] = ()
+FILTER_MODULES: tuple[str, ...] = ("core.modes.avoid.filter",)
 
 
 def _modules(names) -> list:

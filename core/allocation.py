@@ -10,7 +10,8 @@ Saturation is handled by redistribution (the "redistributed pseudo-inverse"): th
 most exceeds its limit is fixed at that limit, its force is taken out of τ, and the others are
 solved again for what remains — repeated until none exceeds. No thruster is ever commanded past
 its limit and the others give what they still can, instead of the whole vector being clipped.
-The solution matrices of all 2ⁿ subsets of free thrusters are computed once.
+The solution matrices of all 2ⁿ subsets of free thrusters are computed once; the iteration itself
+is compiled (``core.allocation_kernel``).
 """
 
 from __future__ import annotations
@@ -19,13 +20,13 @@ from typing import NamedTuple
 
 import numpy as np
 
+from core.allocation_kernel import allocate
 from core.params import Param, Registry
-from twin.propeller import coefficients, nominal_power, nominal_thrust, rpm_for_thrust
+from twin.propeller import coefficients, nominal_power, nominal_thrust
 from twin.vehicle import Vehicle
 
 ROWS = (0, 1, 2, 3, 5)          # X, Y, Z, K, N of τ
 ROW_NAMES = ("X", "Y", "Z", "K", "N")
-_NO_DOF = (False, False, False, False)
 _DEFAULT_WEIGHTS = {"X": 1.0, "Y": 1.0, "Z": 1.0, "K": 10.0, "N": 10.0}
 
 
@@ -40,11 +41,11 @@ def declare(reg: Registry, vehicle: Vehicle) -> None:
 
 
 class Allocation(NamedTuple):
-    thrust: tuple[float, ...]      # N per thruster
-    rpm: tuple[float, ...]         # commanded shaft speed per thruster
-    power: tuple[float, ...]       # W per thruster at that speed (3.46)
+    thrust: list[float]            # N per thruster
+    rpm: list[float]               # commanded shaft speed per thruster
+    power: list[float]             # W per thruster at that speed (3.46)
     tau: tuple[float, ...]         # achieved (X, Y, Z, K, M, N)
-    saturated: tuple[bool, ...]    # per thruster: held at its limit
+    saturated: list[bool]          # per thruster: held at its limit
     dof_saturated: tuple[bool, bool, bool, bool]  # surge, sway, heave, yaw could not be delivered
 
 
@@ -71,67 +72,24 @@ class Allocator:
         qs = np.sqrt(q)
         ws_inv = 1.0 / np.sqrt(self._thruster_w)
         # one solution matrix per subset of free thrusters (bit i set = thruster i free)
-        if len(ROWS) != 5:
-            raise AssertionError("solve() is written out for the five rows X, Y, Z, K, N")
-        self._solve: list[list[list[float]] | None] = [None] * (1 << self.n)
+        self._mats = np.zeros((1 << self.n, self.n, len(ROWS)))
         for mask in range(1, 1 << self.n):
             free = [i for i in range(self.n) if mask >> i & 1]
             Ts = self.Tc[:, free] * ws_inv[free]
-            A = (ws_inv[free, None] * np.linalg.pinv(qs[:, None] * Ts)) * qs[None, :]
-            full = np.zeros((self.n, len(ROWS)))
-            full[free] = A
-            self._solve[mask] = [tuple(row) for row in full.tolist()]
-        self._free = [[i for i in range(self.n) if mask >> i & 1] for mask in range(1 << self.n)]
-        self._all = (1 << self.n) - 1
-        self._cols = [tuple(c) for c in self.Tc.T.tolist()]
+            self._mats[mask, free] = (ws_inv[free, None] * np.linalg.pinv(qs[:, None] * Ts)) * qs[None, :]
+        self._cols_arr = np.ascontiguousarray(self.Tc.T)
+        self._lims = np.array([self.f_pos, self.f_neg, self._cpos, self._cneg, self._ppos, self._pneg])
+        self._out = np.zeros(4 * self.n + 9)
 
     def solve(self, tau_d) -> Allocation:
         """Allocate ``tau_d`` = (X, Y, Z, K, N) desired."""
-        r0, r1, r2, r3, r4 = tau_d
-        f_pos, f_neg, cols, free_of = self.f_pos, self.f_neg, self._cols, self._free
-        f = [0.0] * self.n
-        saturated = [False] * self.n
-        any_saturated = False
-        mask = self._all
-        while mask:
-            A = self._solve[mask]
-            worst, worst_ratio = -1, 1.0 + 1e-12
-            for i in free_of[mask]:
-                a0, a1, a2, a3, a4 = A[i]
-                fi = a0 * r0 + a1 * r1 + a2 * r2 + a3 * r3 + a4 * r4
-                f[i] = fi
-                ratio = fi / f_pos[i] if fi >= 0.0 else -fi / f_neg[i]
-                if ratio > worst_ratio:
-                    worst, worst_ratio = i, ratio
-            if worst < 0:
-                break
-            fw = f_pos[worst] if f[worst] > 0.0 else -f_neg[worst]
-            f[worst] = fw
-            saturated[worst] = any_saturated = True
-            mask &= ~(1 << worst)
-            c0, c1, c2, c3, c4 = cols[worst]
-            r0, r1, r2, r3, r4 = r0 - c0 * fw, r1 - c1 * fw, r2 - c2 * fw, r3 - c3 * fw, r4 - c4 * fw
-        max_rpm, cpos, cneg, ppos, pneg = self.max_rpm, self._cpos, self._cneg, self._ppos, self._pneg
-        rpm, power = [], []
-        for i, fi in enumerate(f):
-            x = rpm_for_thrust(fi, cpos[i], cneg[i])
-            x = max_rpm if x > max_rpm else -max_rpm if x < -max_rpm else x
-            rpm.append(x)
-            power.append(nominal_power(x, ppos[i], pneg[i]))
         t0, t1, t2, t3, t4 = tau_d
-        if not any_saturated:
-            return Allocation(tuple(f), tuple(rpm), tuple(power), (t0, t1, t2, t3, 0.0, t4), tuple(saturated), _NO_DOF)
-        a0 = a1 = a2 = a3 = a4 = 0.0
-        for i, fi in enumerate(f):
-            c0, c1, c2, c3, c4 = cols[i]
-            a0 += c0 * fi
-            a1 += c1 * fi
-            a2 += c2 * fi
-            a3 += c3 * fi
-            a4 += c4 * fi
-        dof = (abs(a0 - t0) > 1e-6 + 1e-3 * abs(t0), abs(a1 - t1) > 1e-6 + 1e-3 * abs(t1),
-               abs(a2 - t2) > 1e-6 + 1e-3 * abs(t2), abs(a4 - t4) > 1e-6 + 1e-3 * abs(t4))
-        return Allocation(tuple(f), tuple(rpm), tuple(power), (a0, a1, a2, a3, 0.0, a4), tuple(saturated), dof)
+        allocate(t0, t1, t2, t3, t4, self._mats, self._cols_arr, self._lims, self.max_rpm, self._out)
+        o, n = self._out.tolist(), self.n
+        k = 4 * n
+        return Allocation(o[0:n], o[n:2 * n], o[2 * n:3 * n], (o[k], o[k + 1], o[k + 2], o[k + 3], 0.0, o[k + 4]),
+                          [x != 0.0 for x in o[3 * n:k]],
+                          (o[k + 5] != 0.0, o[k + 6] != 0.0, o[k + 7] != 0.0, o[k + 8] != 0.0))
 
     def thrust_and_power(self, rpm) -> tuple[list[float], list[float]]:
         """Nominal thrust (3.44) and power (3.46) of every thruster at shaft speeds ``rpm``."""

@@ -70,6 +70,7 @@ class DPMode(Mode):
     setpoint: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0, 0.0])
     wait_events: int = 0
     S: np.ndarray = field(default_factory=lambda: np.zeros((5, K.COLS)))   # see core.modes.dp_kernel
+    _out: np.ndarray = field(default_factory=lambda: np.zeros(20))
     _wait_on: bool = True
     _configured: tuple = ()
 
@@ -163,18 +164,12 @@ class DPMode(Mode):
         psi_d = S[3, K.C_X]
         S[0, K.C_TARGET], S[1, K.C_TARGET], S[2, K.C_TARGET] = sp[0], sp[1], sp[2]
         S[3, K.C_TARGET] = psi_d + wrap_pi(sp[3] - psi_d)          # the short way round
-        if self._wait_on:
-            eta, nu = m.eta, m.nu
-            c, s = math.cos(eta[5]), math.sin(eta[5])
-            S[:4, K.C_ETA] = (eta[0], eta[1], eta[2], eta[5])
-            S[:4, K.C_RATE] = (c * nu[0] - s * nu[1], s * nu[0] + c * nu[1], nu[2], nu[5])
-        K.dp_step(S, self._wait_on)
-        rows = S[:4].tolist()
-        (n, nd, ndd), (e, ed, edd), (d, dd, ddd), (y, yd, ydd) = (r[0:3] for r in rows)
-        w0, w1, w2, w3 = (r[K.C_WAITING] != 0.0 for r in rows)
-        if self._wait_on and (rows[0][K.C_TRANSITION] or rows[1][K.C_TRANSITION] or rows[2][K.C_TRANSITION]
-                              or rows[3][K.C_TRANSITION]):
-            self._report(ctx, rows)
+        eta, nu = m.eta, m.nu
+        K.dp_step(S, self._wait_on, eta[0], eta[1], eta[2], eta[5], nu[0], nu[1], nu[2], nu[5], self._out)
+        (n, nd, ndd, e, ed, edd, d, dd, ddd, y, yd, ydd, w0, w1, w2, w3, t0, t1, t2, t3) = self._out.tolist()
+        w0, w1, w2, w3 = w0 != 0.0, w1 != 0.0, w2 != 0.0, w3 != 0.0
+        if t0 or t1 or t2 or t3:
+            self._report(ctx, (t0, t1, t2, t3))
         moving = (abs(nd) + abs(ed) + abs(dd) + abs(yd) > 1e-4
                   or abs(sp[0] - n) + abs(sp[1] - e) + abs(sp[2] - d) + abs(wrap_pi(sp[3] - y)) > 1e-3)
         return Reference((POSITION, POSITION, POSITION, POSITION), (n, e, d, y), (nd, ed, dd, yd), (ndd, edd, ddd, ydd),
@@ -189,12 +184,12 @@ class DPMode(Mode):
         """Last measured lag per DOF (m, m, m, rad): the vehicle behind its reference."""
         return self.S[:4, K.C_LAG].tolist()
 
-    def _report(self, ctx, rows) -> None:
-        for i, row in enumerate(rows):
-            dof, tr = DOFS[i], row[K.C_TRANSITION]
+    def _report(self, ctx, transitions) -> None:
+        for i, tr in enumerate(transitions):
+            dof = DOFS[i]
             if tr == K.FROZE:
                 self.wait_events += 1
-                lag = row[K.C_LAG]
+                lag = float(self.S[i, K.C_LAG])
                 shown = math.degrees(lag) if dof == "heading" else lag
                 ctx.emit("info", f"waiting: {dof} reference frozen, vehicle {shown:.2f} {_UNITS[dof]} behind")
             elif tr == K.RESTARTED:

@@ -36,15 +36,32 @@ def _clamp(x, lo, hi):
 
 
 @njit(cache=True)
-def dp_step(S, wait_on):
-    """One DP reference step: (3.7) with saturation, then the waiting algorithm (4.1–4.2)."""
+def dp_step(S, wait_on, n, e, d, psi, u, v, w, r, out):
+    """One DP reference step: (3.7) with saturation, then the waiting algorithm (4.1–4.2).
+
+    The measurement comes as floats (η: n, e, d, ψ; ν: u, v, w, r) — cheaper to pass than to
+    write into ``S`` from Python; ``out`` receives η_d, η̇_d, η̈_d per DOF, the waiting flags and the
+    transitions (20 numbers) so the caller reads one short list.
+    """
     X = S[0:4, C_X:C_X + 3]
     waiting = S[0:4, C_WAITING]
+    c, s = math.cos(psi), math.sin(psi)
+    S[0, C_ETA], S[1, C_ETA], S[2, C_ETA], S[3, C_ETA] = n, e, d, psi
+    S[0, C_RATE], S[1, C_RATE], S[2, C_RATE], S[3, C_RATE] = c * u - s * v, s * u + c * v, w, r
     reference_step(X, S[0:4, C_PHI:C_PHI + 9], S[0:4, C_GAMMA:C_GAMMA + 3], S[0:4, C_DELTA], S[LIM_ROW, C_POWER],
                    S[0:4, C_TARGET], waiting, S[LIM_ROW, 0:9], S[LIM_ROW, C_H])
     if wait_on:
         waiting_step(X, S[0:4, C_ETA], S[0:4, C_RATE], S[0:4, C_TARGET], waiting, S[0:4, C_T_STOP],
                      S[0:4, C_T_START], S[0:4, C_TRANSITION], S[0:4, C_LAG])
+    else:
+        for i in range(4):
+            S[i, C_TRANSITION] = NO_CHANGE
+    for i in range(4):
+        out[3 * i] = X[i, 0]
+        out[3 * i + 1] = X[i, 1]
+        out[3 * i + 2] = X[i, 2]
+        out[12 + i] = waiting[i]
+        out[16 + i] = S[i, C_TRANSITION]
 
 
 @njit(cache=True)

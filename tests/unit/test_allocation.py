@@ -29,6 +29,7 @@ def achieved(vehicle, f):
 ])
 def test_feasible_tau_is_reproduced_exactly(vehicle, alloc, tau):
     out = alloc.solve(tau)
+    assert len(out.thrust) == len(out.rpm) == len(out.power) == len(out.saturated) == 5
     assert not any(out.saturated)
     assert achieved(vehicle, out.thrust) == pytest.approx(np.array(tau), abs=1e-9)
     assert out.tau[:4] == pytest.approx(tau[:4], abs=1e-9) and out.tau[5] == pytest.approx(tau[4], abs=1e-9)

@@ -83,13 +83,18 @@ def _dp_state(omega=0.2, zeta=1.0, h=0.02, lim=(1.03, 0.55, 0.5, 0.5, math.radia
     return S
 
 
-def _run(S, targets, steps, wait=False, eta=None):
+OUT = np.zeros(20)
+
+
+def _step(S, wait=False, eta=(0.0, 0.0, 0.0, 0.0), nu=(0.0, 0.0, 0.0, 0.0)):
+    K.dp_step(S, wait, *eta, *nu, OUT)
+
+
+def _run(S, targets, steps, wait=False, eta=(0.0, 0.0, 0.0, 0.0), nu=(0.0, 0.0, 0.0, 0.0)):
     vel, acc = [], []
     for _ in range(steps):
         S[:4, K.C_TARGET] = targets
-        if eta is not None:
-            S[:4, K.C_ETA] = eta
-        K.dp_step(S, wait)
+        _step(S, wait, eta, nu)
         vel.append(S[:4, K.C_X + 1].copy())
         acc.append(S[:4, K.C_X + 2].copy())
     return np.array(vel), np.array(acc)
@@ -101,7 +106,7 @@ def test_dp_kernel_unsaturated_matches_analytic():
     xs = []
     for _ in range(1500):
         S[:4, K.C_TARGET] = (2.0, 0.0, 0.0, 0.0)
-        K.dp_step(S, False)
+        _step(S)
         xs.append(S[0, K.C_X])
     t = np.arange(0, 1501) * h          # xs[k] is the state after k + 1 steps
     assert np.max(np.abs(np.array(xs) - 2.0 * analytic_third_order(0.2, 1.0, t)[1:])) < 1e-6
@@ -135,7 +140,7 @@ def test_dp_heading_goes_the_short_way_round():
     headings = []
     for _ in range(2000):
         S[:4, K.C_TARGET] = (0.0, 0.0, 0.0, S[3, K.C_X] + wrap_pi(goal - S[3, K.C_X]))
-        K.dp_step(S, False)
+        _step(S)
         headings.append(S[3, K.C_X])
     h = np.degrees(np.array(headings))
     assert np.all(np.abs(h) >= 169.0)            # never swings back through 0°
@@ -154,8 +159,8 @@ def test_waiting_freezes_when_the_vehicle_lags_and_restarts_when_it_catches_up()
     frozen_at = S[0, K.C_X]
     _run(S, (10.0, 0.0, 0.0, 0.0), 100, wait=True, eta=(0.5, 0.0, 0.0, 0.0))   # lag 0.5 m > t_start
     assert S[0, K.C_WAITING] == 1.0 and S[0, K.C_X] == frozen_at
-    S[:4, K.C_RATE] = (0.2, 0.0, 0.0, 0.0)
-    _run(S, (10.0, 0.0, 0.0, 0.0), 1, wait=True, eta=(frozen_at - 0.2, 0.0, 0.0, 0.0))  # lag 0.2 < 0.3
+    _run(S, (10.0, 0.0, 0.0, 0.0), 1, wait=True, eta=(frozen_at - 0.2, 0.0, 0.0, 0.0),
+         nu=(0.2, 0.0, 0.0, 0.0))                                                     # lag 0.2 < 0.3
     assert S[0, K.C_WAITING] == 0.0
     assert S[0, K.C_X + 1] > 0.0                      # restarted with the vehicle's own velocity
 

@@ -25,6 +25,16 @@ def _parse_value(text: str):
 
 
 def cmd_send(args) -> int:
+    from core.client import CoreUnavailable
+
+    try:
+        return _send(args)
+    except CoreUnavailable as exc:
+        print(json.dumps({"ok": False, "error": "unavailable", "reason": str(exc)}))
+        return EXIT_UNAVAILABLE
+
+
+def _send(args) -> int:
     from core.client import Client, CoreUnavailable
 
     kind = args.kind
@@ -73,7 +83,12 @@ def cmd_send(args) -> int:
 def cmd_state(args) -> int:
     from core.client import Client, CoreUnavailable
 
-    with Client(args.endpoint, args.vehicle_id, timeout=args.timeout) as client:
+    try:
+        client = Client(args.endpoint, args.vehicle_id, timeout=args.timeout).open()
+    except CoreUnavailable as exc:
+        print(json.dumps({"ok": False, "error": "unavailable", "reason": str(exc)}))
+        return EXIT_UNAVAILABLE
+    with client:
         try:
             if not args.follow:
                 print(json.dumps(client.state()))
@@ -153,6 +168,12 @@ def cmd_twin(args) -> int:
     return 0
 
 
+def cmd_joystick(args) -> int:
+    from core.gamepad import run
+
+    return run(args)
+
+
 def cmd_bench(args) -> int:
     import importlib
 
@@ -228,6 +249,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--vehicle", default="minerva-thesis", help="vehicle name, or 'all'")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(fn=cmd_twin)
+
+    p = sub.add_parser("joystick", help="fly with a USB gamepad (joystick mode; needs the 'gamepad' extra)",
+                       description="Stream a USB gamepad to core's joystick mode (pygame/SDL, no window needed). "
+                                   "Exit 2 without pygame or without the device.")
+    _common(p)
+    p.add_argument("--device", type=int, default=0, help="gamepad index (default 0; --list shows them)")
+    p.add_argument("--map", default=None, help="axis/button map, JSON (default: Xbox-style layout, see core/gamepad.py)")
+    p.add_argument("--list", action="store_true", help="list the gamepads and exit")
+    p.add_argument("--show-events", action="store_true", help="print every input event (to write a map)")
+    p.set_defaults(fn=cmd_joystick)
 
     p = sub.add_parser("bench", help="benchmarks: closed loop (default), vfh, hmi",
                        description="loop: 600 s of DP transits in lock-step at the default rates (µs/step, "

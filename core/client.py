@@ -44,8 +44,12 @@ class Client:
 
     # --- life cycle ---------------------------------------------------------------------------
     def open(self) -> "Client":
+        """Connect to core's router; :class:`CoreUnavailable` if it cannot be reached."""
         if self.session is None:
-            self.session = zenoh.open(client_config(self.endpoint))
+            try:
+                self.session = zenoh.open(client_config(self.endpoint))
+            except zenoh.ZError as exc:
+                raise CoreUnavailable(f"cannot reach core's router at {self.endpoint}: {exc}") from exc
         return self
 
     def close(self) -> None:

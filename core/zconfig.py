@@ -32,13 +32,13 @@ def router_config(endpoint: str = DEFAULT_ENDPOINT) -> zenoh.Config:
 
 
 def client_config(endpoint: str = DEFAULT_ENDPOINT, wait_ms: int = 500) -> zenoh.Config:
-    """A client of core's router. It opens even when core is down (after ``wait_ms``) and keeps
-    reconnecting, so an HMI or a logger survives core restarts."""
+    """A client of core's router. Opening fails if core's router is not reachable within
+    ``wait_ms`` (a Zenoh client cannot exist without its router); once open, the session
+    reconnects by itself when core restarts (``connect/retry``)."""
     c = zenoh.Config()
     c.insert_json5("mode", '"client"')
     c.insert_json5("connect/endpoints", json.dumps([endpoint]))
     c.insert_json5("connect/timeout_ms", str(int(wait_ms)))
-    c.insert_json5("connect/exit_on_failure", "false")
     c.insert_json5("connect/retry", '{"period_init_ms": 200, "period_max_ms": 1000, "period_increase_factor": 2}')
     return _common(c)
 

@@ -17,6 +17,7 @@ import msgspec
 from core.client import Client, CoreUnavailable
 
 STALE_AFTER_S = 0.5
+RETRY_S = 0.5              # while core's router cannot be reached at all
 LOST, STALE, OK, WAITING = "LOST", "STALE", "OK", "WAITING"
 
 
@@ -33,16 +34,36 @@ class Link:
         self._params_lock = threading.Lock()
         self._params_dirty = threading.Event()
         self._params_dirty.set()
+        self._closing = threading.Event()
+        self.connected = threading.Event()
+        self._connector: threading.Thread | None = None
 
     def open(self) -> "Link":
-        self.client.open()
-        self.client.subscribe_state(self._on_state)
-        self.client.subscribe_events(self._on_event)
-        self.client.watch_core(self._on_alive)
+        """Start connecting in the background: the HMI serves pages (showing CONNECTING / LINK LOST)
+        whether or not core is up, and the Zenoh session reconnects by itself once open."""
+        self._connector = threading.Thread(target=self._connect, name="hmi-link", daemon=True)
+        self._connector.start()
         return self
 
+    def _connect(self) -> None:
+        while not self._closing.is_set():
+            try:
+                self.client.open()
+            except CoreUnavailable:
+                self._closing.wait(RETRY_S)
+                continue
+            self.client.subscribe_state(self._on_state)
+            self.client.subscribe_events(self._on_event)
+            self.client.watch_core(self._on_alive)
+            self.connected.set()
+            return
+
     def close(self) -> None:
-        self.client.close()
+        self._closing.set()
+        if self._connector is not None:
+            self._connector.join(timeout=2.0)
+        if self.connected.is_set():
+            self.client.close()
 
     # --- zenoh callbacks: store and return -------------------------------------------------------
     def _on_state(self, raw: bytes) -> None:
@@ -86,6 +107,8 @@ class Link:
 
     def params(self, refresh: bool = False) -> list[dict] | None:
         """Core's parameter list (fetched again after a change or a core restart)."""
+        if not self.connected.is_set():
+            return self._params
         if refresh or self._params_dirty.is_set():
             try:
                 fresh = self.client.params(timeout=1.0)
@@ -102,6 +125,9 @@ class Link:
     # --- commands ---------------------------------------------------------------------------------
     def command(self, name: str, payload: dict | None = None) -> dict:
         """Send a command and wait for core's verdict; a dead link is a rejection, not an exception."""
+        if not self.connected.is_set():
+            return {"ok": False, "command": name, "error": "unavailable", "field": "link",
+                    "reason": "not connected to core yet"}
         try:
             return self.client.command(name, payload or {})
         except CoreUnavailable as exc:

@@ -70,7 +70,7 @@ class Client:
         self.close()
 
     # --- commands -----------------------------------------------------------------------------
-    def command(self, name: str, payload: dict | bytes | str | None = None, *, timeout: float | None = None,
+    def command(self, name: str, payload: dict | bytes | str | None = None, /, *, timeout: float | None = None,
                 **fields) -> dict:
         """Send command ``name`` as a query; returns core's acceptance or rejection (``ok`` says which)."""
         if payload is None:

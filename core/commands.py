@@ -65,14 +65,20 @@ def decode(name: str, raw: bytes | str | dict | None, kinds: dict[str, type]) ->
     request_id = obj.pop("id", None)
     if request_id is not None and not isinstance(request_id, (str, int)):
         raise ValidationError("id", "must be a string or an integer", "type")
+    request_id = None if request_id is None else str(request_id)
     try:
         cmd = msgspec.convert(obj, kind)
+        _check_finite(cmd)
     except msgspec.ValidationError as exc:
         message = str(exc)
         error = "unknown_field" if "unknown field" in message else "missing_field" if "missing" in message else "type"
-        raise ValidationError(_field_of(message), message.split(" - at")[0], error) from exc
-    _check_finite(cmd)
-    return cmd, None if request_id is None else str(request_id)
+        rejection = ValidationError(_field_of(message), message.split(" - at")[0], error)
+        rejection.request_id = request_id        # so even this reply can be matched to its request
+        raise rejection from exc
+    except ValidationError as exc:
+        exc.request_id = request_id
+        raise
+    return cmd, request_id
 
 
 def _check_finite(cmd: Any, prefix: str = "") -> None:

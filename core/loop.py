@@ -71,6 +71,9 @@ class Core:
         self.allocator = Allocator(vehicle)
         all_modes = mode_registry.make_all(vehicle) + list(modes or [])
         self.supervisor = Supervisor({m.name: m for m in all_modes})
+        for mode in self.supervisor.modes.values():   # modes that hand over to others (mission → DP hold)
+            if hasattr(mode, "bind"):
+                mode.bind(self.supervisor)
         self.filters = mode_registry.make_filters(vehicle)
         self.queue = CommandQueue()
         self.ctx = Context(vehicle=vehicle, params=self.params, limits=Limits.from_registry(self.params),
@@ -114,7 +117,7 @@ class Core:
         try:
             payload, request_id = decode(name, raw, self.kinds)
         except ValidationError as exc:
-            self._answer(PendingCommand(name, None, None, source, reply), None, exc)
+            self._answer(PendingCommand(name, None, getattr(exc, "request_id", None), source, reply), None, exc)
             return
         self.queue.put(PendingCommand(name, payload, request_id, source, reply))
 

@@ -90,11 +90,12 @@ class DPMode(Mode):
         S[:4, K.C_X + 1] = (c * m.nu[0] - s * m.nu[1], s * m.nu[0] + c * m.nu[1], m.nu[2], m.nu[5])
         S[:4, K.C_X + 2] = 0.0
         S[:4, K.C_WAITING] = 0.0
-        self.setpoint = list(setpoint) if setpoint is not None else [n, e, d, psi]
+        # at the surface the depth sensor may read a little negative: hold the surface, not the air
+        self.setpoint = list(setpoint) if setpoint is not None else [n, e, max(d, 0.0), psi]
 
     # --- commands -----------------------------------------------------------------------------
     def _cmd_hold(self, ctx, cmd: Empty, m) -> dict:
-        self.setpoint = [m.eta[0], m.eta[1], m.eta[2], m.eta[5]]
+        self.setpoint = [m.eta[0], m.eta[1], max(m.eta[2], 0.0), m.eta[5]]
         return {"setpoint": self._setpoint_out()}
 
     def _cmd_setpoint(self, ctx, cmd: Setpoint, m) -> dict:

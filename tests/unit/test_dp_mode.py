@@ -1,0 +1,70 @@
+"""DP mode commands: set-point forms, surface handling, rejections leave the set-point alone."""
+
+import math
+
+import pytest
+
+from core.context import Context
+from core.errors import ValidationError
+from core.limits import Limits
+from core.loop import build_registry
+from core.modes.dp import DPMode
+from core.schemas import Empty, Setpoint
+from core.vehicle_io import Measurement
+from twin.vehicle import load_vehicle
+
+
+def meas(n=0.0, e=0.0, d=5.0, psi=0.0):
+    return Measurement(0.0, (n, e, d, 0.0, 0.0, psi), (0.0,) * 6, (0.0,) * 5)
+
+
+@pytest.fixture()
+def ctx():
+    v = load_vehicle("minerva-thesis")
+    reg = build_registry(v)
+    return Context(vehicle=v, params=reg, limits=Limits.from_registry(reg), h=0.02)
+
+
+def test_hold_at_the_surface_holds_zero_not_the_air(ctx):
+    dp = DPMode()
+    m = meas(d=-0.02)
+    dp.enter(ctx, m)
+    assert dp.setpoint[2] == 0.0
+    dp._cmd_setpoint(ctx, Setpoint(north=5.0), m)            # a north-only set-point is fine
+    assert dp.setpoint[:3] == [5.0, 0.0, 0.0]
+    dp._cmd_hold(ctx, Empty(), m)
+    assert dp.setpoint[2] == 0.0
+
+
+def test_body_frame_jog_follows_the_heading(ctx):
+    dp = DPMode()
+    m = meas(psi=math.pi / 2)                                # facing east
+    dp.enter(ctx, m)
+    dp._cmd_setpoint(ctx, Setpoint(north=2.0, frame="body", relative=True), m)   # 2 m forward
+    assert dp.setpoint[0] == pytest.approx(0.0, abs=1e-12) and dp.setpoint[1] == pytest.approx(2.0)
+
+
+@pytest.mark.parametrize("cmd,field", [
+    (Setpoint(), "$"),
+    (Setpoint(down=-1.0), "down"),
+    (Setpoint(down=800.0), "down"),
+    (Setpoint(north=500.0), "north"),
+    (Setpoint(north=1.0, frame="body"), "frame"),
+])
+def test_rejections_leave_the_setpoint(ctx, cmd, field):
+    dp = DPMode()
+    m = meas()
+    dp.enter(ctx, m)
+    before = list(dp.setpoint)
+    with pytest.raises(ValidationError) as err:
+        dp._cmd_setpoint(ctx, cmd, m)
+    assert err.value.field == field
+    assert dp.setpoint == before
+
+
+def test_heading_is_wrapped(ctx):
+    dp = DPMode()
+    m = meas()
+    dp.enter(ctx, m)
+    dp._cmd_setpoint(ctx, Setpoint(heading_deg=350.0), m)
+    assert dp.setpoint[3] == pytest.approx(math.radians(-10.0))

@@ -1,0 +1,193 @@
+"""The map core holds (§6.1.1): the ``map`` command and the ``rov/<id>/map`` document.
+
+The grid is immutable (:class:`core.avoidance.grid.CertaintyGrid`); a command builds a new one and
+the holder swaps one tuple ``(version, grid, source)``, so the loop and the Zenoh threads that
+serve the document always see a whole map, never one half-edited. A rejected command raises
+before the swap, so it changes nothing.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from core.avoidance.grid import MAX_CERTAINTY, CertaintyGrid
+from core.avoidance.mapio import load_map
+from core.errors import ValidationError, require_finite
+from core.resources import static_path
+from core.schemas import _Cmd
+
+MAPS_DIR = static_path("maps")
+_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,99}$")
+_SUFFIXES = (".json", ".npy", ".png")
+MAX_EDIT_POINTS = 100_000
+# Before any map is loaded: 100 × 100 m of free water round the origin, so cells can be drawn at once.
+DEFAULT_ROWS = DEFAULT_COLS = 200
+DEFAULT_ORIGIN = (-50.0, -50.0)
+DEFAULT_CELL = 0.5
+
+
+class MapCmd(_Cmd):
+    """``map`` payload, exactly one form:
+
+    - a grid: ``{"origin": [n, e], "cell_size": 0.5, "cells": [[...], ...]}`` (rows south → north);
+    - a shipped map: ``{"name": "ca-single"}`` (a file in ``static/maps``; ``origin``/``cell_size``
+      may be given for ``.npy``/``.png`` files, which cannot carry them);
+    - edits in world coordinates: ``{"set": [[n, e], ...], "clear": [[n, e], ...], "certainty": 10}``;
+    - ``{"clear_all": true}``: every cell free, the extent kept.
+    Fields are typed ``Any`` here so the grid's own validators name the bad cell or point.
+    """
+
+    cells: Any = None
+    origin: Any = None
+    cell_size: Any = None
+    name: Any = None
+    set: Any = None
+    clear: Any = None
+    certainty: Any = MAX_CERTAINTY
+    clear_all: bool = False
+
+
+def resolve_name(name: Any) -> Path:
+    """A map name → a file in ``static/maps`` (extension optional); never a path outside it."""
+    if not isinstance(name, str) or not _NAME.match(name) or ".." in name:
+        raise ValidationError("name", f"{name!r} is not a map name (letters, digits, _ . -; see static/maps)")
+    candidates = [MAPS_DIR / name] if Path(name).suffix in _SUFFIXES else [MAPS_DIR / (name + s) for s in _SUFFIXES]
+    for path in candidates:
+        if path.is_file():
+            return path
+    known = sorted(p.stem for p in MAPS_DIR.glob("*") if p.suffix in _SUFFIXES) if MAPS_DIR.is_dir() else []
+    raise ValidationError("name", f"no map {name!r} in static/maps; known: {', '.join(known) or 'none'}", "not_found")
+
+
+def load_named(name: str, origin: Any = None, cell_size: Any = None) -> CertaintyGrid:
+    path = resolve_name(name)
+    kwargs = {}
+    if origin is not None:
+        if not isinstance(origin, (list, tuple)) or len(origin) != 2:
+            raise ValidationError("origin", "must be [north, east] in metres")
+        kwargs["origin_north"] = require_finite("origin[0]", origin[0])
+        kwargs["origin_east"] = require_finite("origin[1]", origin[1])
+    if cell_size is not None:
+        kwargs["cell_size"] = require_finite("cell_size", cell_size)
+    if path.suffix == ".json" and kwargs:
+        raise ValidationError(sorted(kwargs)[0].replace("_north", "").replace("_east", ""),
+                              f"comes from the file itself for {path.name}")
+    return load_map(path, **kwargs)
+
+
+def _points(grid: CertaintyGrid, value: Any, field: str) -> np.ndarray:
+    """[[n, e], ...] in metres → (row, col) pairs, every point checked (finite, inside the map)."""
+    if not isinstance(value, (list, tuple)):
+        raise ValidationError(field, f"must be a list of [north, east] points, got {type(value).__name__}")
+    if len(value) > MAX_EDIT_POINTS:
+        raise ValidationError(field, f"{len(value)} points exceed the limit of {MAX_EDIT_POINTS} per command")
+    rows, cols = grid.shape
+    out = np.empty((len(value), 2), np.intp)
+    for i, p in enumerate(value):
+        if not isinstance(p, (list, tuple)) or len(p) != 2:
+            raise ValidationError(f"{field}[{i}]", "must be [north, east] in metres")
+        n, e = require_finite(f"{field}[{i}][0]", p[0]), require_finite(f"{field}[{i}][1]", p[1])
+        r, c = grid.world_to_cell(n, e)
+        if not grid.contains(r, c):
+            n0, e0 = grid.origin_north, grid.origin_east
+            raise ValidationError(f"{field}[{i}]", f"({n:g}, {e:g}) lies outside the map (north {n0:g}..{n0 + rows * grid.cell_size:g}, "
+                                                   f"east {e0:g}..{e0 + cols * grid.cell_size:g} m)", "out_of_range")
+        out[i] = (r, c)
+    return out
+
+
+def build(current: CertaintyGrid, cmd: MapCmd) -> tuple[CertaintyGrid, str, int]:
+    """The grid a command asks for, its source label and how many cells it touched; raises if bad."""
+    forms = [f for f, given in (("cells", cmd.cells is not None), ("name", cmd.name is not None),
+                                ("set", cmd.set is not None or cmd.clear is not None), ("clear_all", cmd.clear_all)) if given]
+    if not forms:
+        raise ValidationError("$", "give one of cells (a grid), name (a map in static/maps), set/clear (edits) "
+                                   "or clear_all", "missing_field")
+    if len(forms) > 1:
+        raise ValidationError(forms[1], f"cannot be combined with {forms[0]} in one map command")
+    form = forms[0]
+    if cmd.set is None and cmd.certainty != MAX_CERTAINTY:
+        raise ValidationError("certainty", "only goes with set (the certainty of the cells it sets)")
+    if form in ("set", "clear_all") and (cmd.origin is not None or cmd.cell_size is not None):
+        raise ValidationError("origin" if cmd.origin is not None else "cell_size", f"does not go with {form}: "
+                              "edits keep the map's extent")
+    if form == "cells":
+        data = {"cells": cmd.cells}
+        if cmd.origin is not None:
+            data["origin"] = cmd.origin
+        if cmd.cell_size is not None:
+            data["cell_size"] = cmd.cell_size
+        grid = CertaintyGrid.from_dict(data)
+        return grid, "command", grid.cells.size
+    if form == "name":
+        grid = load_named(cmd.name, cmd.origin, cmd.cell_size)
+        return grid, str(cmd.name), grid.cells.size
+    if form == "clear_all":
+        return (CertaintyGrid.empty(*current.shape, current.origin_north, current.origin_east, current.cell_size),
+                "cleared", current.cells.size)
+    grid = current
+    touched = 0
+    if cmd.set is not None:
+        idx = _points(grid, cmd.set, "set")
+        if isinstance(cmd.certainty, bool) or not isinstance(cmd.certainty, int) or not 0 <= cmd.certainty <= MAX_CERTAINTY:
+            raise ValidationError("certainty", f"must be an integer 0..{MAX_CERTAINTY}, got {cmd.certainty!r}")
+        grid = grid.set_cells(idx, cmd.certainty)
+        touched += len(idx)
+    if cmd.clear is not None:
+        idx = _points(grid, cmd.clear, "clear")
+        grid = grid.clear_cells(idx)
+        touched += len(idx)
+    return grid, "edited", touched
+
+
+class MapHolder:
+    """The current map and its version; ``command`` runs in the loop, ``document`` in any thread."""
+
+    def __init__(self) -> None:
+        grid = CertaintyGrid.empty(DEFAULT_ROWS, DEFAULT_COLS, *DEFAULT_ORIGIN, DEFAULT_CELL)
+        self._current: tuple[int, CertaintyGrid, str] = (0, grid, "default")
+        self._doc_cache: tuple[int, dict] | None = None
+        self._nonzero = False
+
+    @property
+    def grid(self) -> CertaintyGrid:
+        return self._current[1]
+
+    @property
+    def version(self) -> int:
+        return self._current[0]
+
+    @property
+    def has_obstacles(self) -> bool:
+        """Any cell above 0: with none, VFH could never be active, so the filter skips it."""
+        return self._nonzero
+
+    def replace(self, grid: CertaintyGrid, source: str) -> None:
+        version = self._current[0] + 1
+        self._nonzero = bool(np.count_nonzero(grid.cells))
+        self._current = (version, grid, source)          # one assignment: atomic for the readers
+
+    def command(self, cmd: MapCmd, occupancy_threshold: int) -> dict:
+        grid, source, touched = build(self.grid, cmd)
+        self.replace(grid, source)
+        return {"version": self.version, "source": source, "rows": grid.shape[0], "cols": grid.shape[1],
+                "origin": [grid.origin_north, grid.origin_east], "cell_size": grid.cell_size, "cells_touched": touched,
+                "occupied": int(np.count_nonzero(grid.cells >= occupancy_threshold))}
+
+    def document(self) -> dict:
+        """JSON for the HMI: extent, every cell (rows south → north), the non-zero ones as [row, col, c]."""
+        version, grid, source = self._current
+        cached = self._doc_cache
+        if cached is not None and cached[0] == version:
+            return cached[1]
+        rr, cc = np.nonzero(grid.cells)
+        doc = {"version": version, "source": source, "origin": [grid.origin_north, grid.origin_east],
+               "cell_size": grid.cell_size, "rows": grid.shape[0], "cols": grid.shape[1],
+               "cells": grid.cells.tolist(),
+               "nonzero": np.column_stack([rr, cc, grid.cells[rr, cc]]).tolist()}
+        self._doc_cache = (version, doc)                 # racing threads build the same thing
+        return doc

@@ -108,6 +108,10 @@ class Client:
     def params(self, timeout: float | None = None) -> list[dict]:
         return self._get_one(self.keys["params"], timeout)
 
+    def document(self, name: str, timeout: float | None = None):
+        """A read-only document core serves, e.g. ``"map"`` or ``"mission"``."""
+        return self._get_one(f"rov/{self.vehicle_id}/{name}", timeout)
+
     def follow_state(self, depth: int = 4, timeout: float | None = None) -> Iterator[dict]:
         """Yield state messages as they come (a ring keeps only the newest ``depth`` if we fall behind)."""
         sub = self.session.declare_subscriber(self.keys["state"], zenoh.handlers.RingChannel(depth))

@@ -152,11 +152,26 @@ class HmiApp:
                     sess.on_params(params)
                     sess.params_seen = id(params)
                 sess.tick_status(latest, link, age, holder_name)
+        if k % EVERY_STATUS == 0 and latest is not None:
+            self._update_avoidance(latest)
         if k % EVERY_SLOW == 0 and latest is not None:
             self.scene.update_slow(latest)
             setpoint = latest.get("guidance", {}).get("setpoint")
             for sess in sessions:
                 sess.graphs.update_track(setpoint, None)
+
+    def _update_avoidance(self, s: dict) -> None:
+        """Fetch core's map when its version moves (a query, not every tick) and outline the window."""
+        av = s.get("guidance", {}).get("avoidance")
+        depth = s["eta"][2]
+        self.scene.update_window(av, depth)
+        version = None if av is None else av.get("map_version")
+        if version is not None and version != self.scene.map_version:
+            try:
+                doc = self.link.client.document("map", timeout=1.0)
+            except Exception:           # core busy or gone: try again on the next status tick
+                return
+            self.scene.set_obstacles(doc, depth)
 
     # --- life cycle ---------------------------------------------------------------------------------
     def start(self) -> "HmiApp":

@@ -57,6 +57,10 @@ class VehicleScene:
                                          thickness=4.0, thickness_units="screen")
         self.path = sc.add_line_segments("/path", np.zeros((1, 2, 3)), colors=(255, 120, 0), thickness=2.5,
                                          thickness_units="screen", visible=False)
+        self.window = sc.add_line_segments("/avoidance/window", np.zeros((4, 2, 3)), colors=(230, 160, 0),
+                                           thickness=2.0, thickness_units="screen", visible=False)
+        self.obstacles = None
+        self.map_version = None
         self._trail: deque = deque(maxlen=TRAIL_POINTS)
         self._last_trail_point = None
 
@@ -106,6 +110,38 @@ class VehicleScene:
         self.path.points = np.stack([pts[:-1], pts[1:]], axis=1)
         self.path.colors = color
         self.path.visible = True
+
+
+    def set_obstacles(self, doc: dict | None, depth: float) -> None:
+        """Occupied cells of core's certainty grid as 2 m tall blocks at ``depth``, darker = more certain."""
+        import trimesh
+
+        if self.obstacles is not None:
+            self.obstacles.remove()
+            self.obstacles = None
+        self.map_version = None if doc is None else doc["version"]
+        if not doc or not doc["nonzero"]:
+            return
+        cell = doc["cell_size"]
+        n0, e0 = doc["origin"]
+        boxes = []
+        for row, col, c in doc["nonzero"]:
+            box = trimesh.creation.box((cell, cell, 2.0))
+            box.apply_translation((n0 + (row + 0.5) * cell, e0 + (col + 0.5) * cell, depth))
+            shade = int(200 - 15 * min(c, 10))
+            box.visual.face_colors = (shade + 40, shade // 2, shade // 3, 255)
+            boxes.append(box)
+        self.obstacles = self.server.scene.add_mesh_trimesh("/avoidance/cells", trimesh.util.concatenate(boxes))
+
+    def update_window(self, avoidance: dict | None, depth: float) -> None:
+        """The VFH active window, outlined at the vehicle's depth (hidden when there is none)."""
+        win = None if not avoidance else avoidance.get("window")
+        if not win:
+            self.window.visible = False
+            return
+        c = [(n, e, depth) for n, e in win["corners"]]
+        self.window.points = np.array([[c[i], c[(i + 1) % 4]] for i in range(4)])
+        self.window.visible = True
 
 
 def camera_preset(client: viser.ClientHandle, preset: str, eta) -> None:

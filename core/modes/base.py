@@ -42,7 +42,6 @@ class Reference:
     target: tuple[float, float] | None = None   # (north, east) the mode is heading for, for the avoidance filter
 
 
-OFF_REFERENCE = Reference(control=(OFF, OFF, OFF, OFF))
 
 CommandHandler = Callable[["Context", Any, "Measurement"], dict]
 

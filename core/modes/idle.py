@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from core.modes.base import OFF_REFERENCE, Mode, Reference
+from core.modes.base import OFF, Mode, Reference
 
 
 @dataclass
@@ -14,4 +14,5 @@ class IdleMode(Mode):
     requires_armed: bool = False
 
     def step(self, ctx, m) -> Reference:
-        return OFF_REFERENCE
+        # nothing is desired: report the vehicle's own pose, so graphs show no error rather than zeros
+        return Reference((OFF, OFF, OFF, OFF), (m.eta[0], m.eta[1], m.eta[2], m.eta[5]))

@@ -98,7 +98,12 @@ class Client:
         for reply in self.session.get(key, timeout=timeout or self.timeout):
             if reply.ok is not None:
                 return _decode(reply.ok.payload.to_bytes())
-            raise CoreUnavailable(_decode(reply.err.payload.to_bytes()).get("reason", "error"))
+            body = reply.err.payload.to_bytes()
+            try:
+                reason = _decode(body).get("reason", "error")
+            except (msgspec.DecodeError, AttributeError):      # Zenoh's own errors are plain text ("Timeout")
+                reason = body.decode(errors="replace")
+            raise CoreUnavailable(f"{key}: {reason}")
         raise CoreUnavailable(f"no core answered on {key} (endpoint {self.endpoint}, vehicle {self.vehicle_id})")
 
     def state(self, timeout: float | None = None) -> dict:

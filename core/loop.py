@@ -134,6 +134,8 @@ class Core:
         out = {f: getattr(msg, f) for f in msg.__struct_fields__}
         if cmd.reply is not None:
             cmd.reply(out, error is None)
+        if error is None and getattr(cmd.payload, "quiet", False):
+            return out          # a stream's acceptances (joystick samples at 10–50 Hz) are not events
         self._event({"kind": "command", "text": text, "command": cmd.name, "ok": error is None,
                      "field": None if error is None else error.field,
                      "reason": None if error is None else error.reason, "source": cmd.source})
@@ -163,10 +165,10 @@ class Core:
             self.alarms.add("estop")
             return {"estop": True}
         if name == "reset":
-            was = sup.estop
+            was, acknowledged = sup.estop, sorted(self.alarms)
             sup.reset()
-            self.alarms.discard("estop")
-            return {"estop": False, "was_latched": was}
+            self.alarms.clear()          # reset is also the operator's acknowledgement of latched alarms
+            return {"estop": False, "was_latched": was, "acknowledged": acknowledged}
         if name == "param":
             return self._apply_params(p)
         if name == "current":

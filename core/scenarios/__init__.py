@@ -12,7 +12,7 @@ import time
 from dataclasses import dataclass
 from typing import Callable
 
-MODULES = ("core.scenarios.dp", "core.scenarios.avoidance")
+MODULES = ("core.scenarios.dp", "core.scenarios.avoidance", "core.scenarios.joystick")
 
 
 @dataclass(frozen=True)

@@ -7,6 +7,8 @@ Later issues add their tab by adding its module here.
 
 TAB_MODULES = (
     "hmi.tabs.dp",
+    "hmi.tabs.joystick",
+    "hmi.tabs.avoidance",
     "hmi.tabs.parameters",
     "hmi.tabs.events",
 )

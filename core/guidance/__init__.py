@@ -7,7 +7,8 @@ clockwise (starboard) turns seen from above. No I/O, no loop, no state.
 
 Modules: angles, frame (3.18–3.27), segments/paths (§3.3.1), los (3.28–3.34),
 crosstrack (§3.5, 4.4), parametric (§3.3.2), profile (§3.6.2), speed (CS/RS/anticipated,
-§4.3–4.4.2), lawnmower (Figs 3.7–3.9, §3.6.1).
+§4.3–4.4.2), lawnmower (Figs 3.7–3.9, §3.6.1), metrics (Tables 4.2–4.8: time, energy 3.47, thrusters,
+cross-track).
 """
 
 from core.guidance.angles import wrap_pi
@@ -20,6 +21,7 @@ from core.guidance.paths import Arc, Line, Path, PathPoint, Waypoint, build_path
 from core.guidance.profile import ProfileSample, VelocityProfile
 from core.guidance.speed import (
     DEFAULT_ARC_SPEED_TABLE,
+    TWIN_ARC_SPEED_TABLE,
     ArcSpeedTable,
     SpeedCommand,
     SpeedPlan,
@@ -36,5 +38,5 @@ __all__ = [
     "arc_frame", "arc_speed_for_radius", "build_parametric_path", "build_path", "crosstrack_heading",
     "decel_distance", "inside_acceptance_circle", "lawnmower_waypoints", "line_frame", "los_course",
     "los_heading", "plan_speed", "segment_targets", "speed_for_curvature", "strategy_path",
-    "sway_velocity", "switch_by_along_track", "wrap_pi", "yaw_rate_feedforward",
+    "sway_velocity", "switch_by_along_track", "wrap_pi", "yaw_rate_feedforward", "TWIN_ARC_SPEED_TABLE",
 ]

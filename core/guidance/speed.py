@@ -68,6 +68,18 @@ DEFAULT_ARC_SPEED_TABLE = ArcSpeedTable(
 )
 
 
+# The twin's own square tests (``rov scenario run arc-speed-table``, vehicle minerva-thesis, cross-track
+# regulation with the mission defaults, K_e = 0.3): per corner radius, the highest constant speed on a
+# 0.025 m/s grid whose lap of a 10 m square stays within |e| ≤ 0.1 m (the ±0.1 m the thesis calls good
+# enough for a survey, §4.4.3). Max |e| at the next step up: 0.147 m (2 m, 0.15), 0.119 m (3 m, 0.175),
+# 0.119 m (5 m, 0.225). They fall inside the thesis's full-scale brackets, and u²/R is nearly the same
+# at all three (0.0078, 0.0075, 0.0080 m/s²): the limit is a lateral acceleration.
+TWIN_ARC_SPEED_TABLE = ArcSpeedTable(
+    ((2.0, 0.125), (3.0, 0.15), (5.0, 0.20)),
+    source="rov scenario run arc-speed-table: twin minerva-thesis, 10 m square, |e| ≤ 0.1 m, 0.025 m/s grid",
+)
+
+
 def arc_speed_for_radius(radius: float, table: ArcSpeedTable = DEFAULT_ARC_SPEED_TABLE) -> float:
     """Maximum surge speed (m/s) on an arc of turning radius ``radius`` (m), from ``table``."""
     r = non_negative("radius", radius)

@@ -15,6 +15,7 @@ from twin.vehicle import Vehicle
 MODE_MODULES = (
     "core.modes.dp",
     "core.modes.avoid",
+    "core.modes.mission",
     "core.modes.joystick",
 )
 FILTER_MODULES: tuple[str, ...] = ("core.modes.avoid.filter",)

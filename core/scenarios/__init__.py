@@ -12,7 +12,7 @@ import time
 from dataclasses import dataclass
 from typing import Callable
 
-MODULES = ("core.scenarios.dp", "core.scenarios.avoidance", "core.scenarios.joystick")
+MODULES = ("core.scenarios.dp", "core.scenarios.avoidance", "core.scenarios.joystick", "core.scenarios.paths")
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,290 @@
+"""Path-following scenarios (thesis §4.3–4.4): the six strategy runs, square tests, lawnmowers, LOS.
+
+``run_mission(payload)`` flies one mission headless (lock-step, twin ``minerva-thesis``) and returns
+the figures of ``core.guidance.metrics`` over the mission itself (from the first step on the path to
+the DP hand-over). It is what the scenarios, ``rov scenario table-4.8`` and the HMI's rehearsal use.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from core.guidance.metrics import crossing_indices, oscillation_amplitude, run_metrics, zero_crossings
+from core.scenarios import scenario
+from core.scenarios.harness import START_DEPTH_M, Harness, ScenarioError
+from core.scenarios.table48 import THESIS_ROWS
+
+# §4.3: W of (4.5) = [(0,0), (0,30), (4,30), (4,0), (8,0), (8,30)] as a lawnmower, R = 2 m, K_e = 0.3,
+# 0.3 m/s, RS factor 0.4, acceptance 0.25 m (①); the vehicle starts on the first point, heading along it.
+THESIS_LAWNMOWER = {"start_north": 0.0, "start_east": 0.0, "heading_deg": 90.0, "line_length": 30.0,
+                    "spacing": 4.0, "n_lines": 3, "first_turn": "left", "down": START_DEPTH_M}
+THESIS_START = (0.0, 0.0, START_DEPTH_M, 0.0, 0.0, math.pi / 2)
+STRATEGIES = {  # row of Table 4.8 → the mission
+    "1": {"strategy": "1", "speed_mode": "CS", "acceptance": 0.25},
+    "2cs": {"strategy": "2", "radius": 2.0, "speed_mode": "CS"},
+    "2rs": {"strategy": "2", "radius": 2.0, "speed_mode": "RS"},
+    "3": {"strategy": "3", "speed_mode": "CS"},
+    "4cs": {"strategy": "4", "radius": 2.0, "speed_mode": "CS"},
+    "4rs": {"strategy": "4", "radius": 2.0, "speed_mode": "RS"},
+}
+
+
+def thesis_mission(row: str, **extra) -> dict:
+    """The §4.3 mission of Table 4.8 row ``row`` ("1", "2cs", …), with ``extra`` fields replaced."""
+    return {"lawnmower": dict(THESIS_LAWNMOWER), "speed": 0.3, "k_e": 0.3, "rs_factor": 0.4,
+            **STRATEGIES[row], **extra}
+
+
+def run_mission(payload: dict, eta0=THESIS_START, vehicle: str = "minerva-thesis", params: dict | None = None,
+                t_max: float = 3000.0, rate_hz: float = 50.0, trace: bool = False) -> dict:
+    """Fly ``payload`` from ``eta0``; metrics over the mission (approach excluded). ``trace`` adds arrays."""
+    h = Harness(vehicle, rate_hz=rate_hz, eta0=tuple(eta0))
+    if params:
+        h.command("param", {"values": params})
+    h.command("arm")
+    h.command("mission", payload)
+    mm = h.core.supervisor.modes["mission"]
+    rows: dict[str, list] = {k: [] for k in ("t", "rpm", "thrust", "power", "e", "role", "psi", "alpha", "n", "e_pos",
+                                             "u", "u_d")}
+    runner, r = h.runner, rows
+    while h.t < t_max:
+        rec = runner.step()
+        if mm.t_start is None or mm.phase == "approach":
+            continue
+        if mm.t_end is not None and rec.t > mm.t_end + 1e-9:
+            break
+        pp = mm._pp
+        r["t"].append(rec.t)
+        r["rpm"].append(rec.rpm_cmd)
+        r["thrust"].append(rec.thrust)
+        r["power"].append(rec.power)
+        r["e"].append(np.nan if mm.e is None else mm.e)
+        r["role"].append(mm.role)
+        r["psi"].append(rec.m.eta[5])
+        r["alpha"].append(np.nan if pp is None else pp.path_angle)
+        r["n"].append(rec.m.eta[0])
+        r["e_pos"].append(rec.m.eta[1])
+        r["u"].append(rec.m.nu[0])
+        r["u_d"].append(rec.nu_d[0])
+    if mm.t_end is None:
+        raise ScenarioError(f"the mission did not end within {t_max:g} s (phase {mm.phase}, segment {mm.index})")
+    out = run_metrics(r["t"], r["rpm"], r["thrust"], r["power"], r["e"], r["role"], runner.h,
+                      h.vehicle.thruster_names)
+    out["time_s"] = round(mm.t_end - mm.t_start, 2)
+    out["path_length_m"] = round(mm.plan.total_length, 3)
+    out["final_mode"] = h.core.supervisor.mode
+    if trace:
+        out["trace"] = {k: np.asarray(v) for k, v in r.items()}
+    return out
+
+
+def rehearsal_job(job: tuple) -> tuple[str, dict]:
+    """One run of the HMI's rehearsal (``hmi.rehearse``), in a worker process: (label, figures)."""
+    label, payload, eta0, vehicle, params = job
+    try:
+        m = run_mission(payload, eta0=eta0, vehicle=vehicle, params=params or None)
+    except Exception as exc:                                # one failed run must not fail the others
+        return label, {"error": f"{type(exc).__name__}: {exc}"}
+    return label, {**_short(m), "path_length_m": m["path_length_m"]}
+
+
+def _short(m: dict) -> dict:
+    return {"time_s": m["time_s"], "energy_wh": m["energy_wh"], "max_cross_track_m": m["cross_track"]["max"],
+            "mean_cross_track_m": m["cross_track"]["mean"], "survey_max_cross_track_m": m["survey"]["max"],
+            "survey_mean_cross_track_m": m["survey"]["mean"]}
+
+
+def _strategy(row: str):
+    def fn() -> dict:
+        m = run_mission(thesis_mission(row))
+        return {"success": m["final_mode"] == "dp", "sim_time_s": m["time_s"],
+                "metrics": {**_short(m), "thesis": THESIS_ROWS[row], "thrusters": m["thrusters"]}}
+    return fn
+
+
+for _row, _doc in (("1", "stop at each waypoint, turn on the spot in DP, accelerate along the next line"),
+                   ("2cs", "arcs R = 2 m cutting the corners, constant 0.3 m/s"),
+                   ("2rs", "arcs R = 2 m, 0.12 m/s on the arcs (RS factor 0.4)"),
+                   ("3", "zero radius, constant 0.3 m/s: overshoots the corners"),
+                   ("4cs", "turns outside the pattern (270° loops r = 2 m), constant 0.3 m/s"),
+                   ("4rs", "turns outside the pattern, 0.12 m/s on the loops")):
+    scenario(f"strategy-{_row}", f"§4.3 lawnmower W (4.5), strategy {_doc}; Table 4.8 row with the "
+                                  f"per-thruster table")(_strategy(_row))
+
+
+# --- speed assignment: decelerate before the arc vs the thesis's RS (§4.4.2) -------------------------
+@scenario("speed-assignment", "§4.3 pattern, strategies ② and ④: RS (the thesis) vs decelerate-before-the-arc "
+                              "(same arc speed, and the arc speed that takes no more time than RS) vs the radius rule")
+def speed_assignment() -> dict:
+    out, verdict = {}, {}
+    for base in ("2", "4"):
+        rs = out[f"{base}-RS"] = _short(run_mission(thesis_mission(f"{base}rs")))
+        out[f"{base}-decel"] = _short(run_mission(thesis_mission(f"{base}rs", speed_mode="decel")))
+        out[f"{base}-radius"] = _short(run_mission(thesis_mission(f"{base}rs", speed_mode="radius")))
+        # braking before the arc costs time at the same arc speed; with the arc flown at its speed from
+        # the entry a faster arc speed can buy it back: the slowest one (0.005 m/s steps) that is no slower
+        for k in range(1, 13):
+            factor = round(0.4 + 0.005 / 0.3 * k, 4)
+            m = _short(run_mission(thesis_mission(f"{base}rs", speed_mode="decel", rs_factor=factor)))
+            if m["time_s"] <= rs["time_s"]:
+                out[f"{base}-decel-same-time"] = {**m, "arc_speed_m_s": round(0.3 * factor, 4)}
+                break
+        same = out.get(f"{base}-decel-same-time")
+        verdict[base] = {"decel_lower_max_ct": out[f"{base}-decel"]["max_cross_track_m"] < rs["max_cross_track_m"],
+                         "decel_no_more_time": out[f"{base}-decel"]["time_s"] <= rs["time_s"],
+                         "same_time_lower_max_ct": bool(same and same["max_cross_track_m"] < rs["max_cross_track_m"])}
+    ok = all(v["same_time_lower_max_ct"] for v in verdict.values())
+    return {"success": ok, "sim_time_s": sum(v["time_s"] for v in out.values()), "metrics": {**out, "verdict": verdict}}
+
+
+# --- square tests (§4.4.2) ---------------------------------------------------------------------------
+SQUARE_SIDE = 10.0
+FOLLOW_TOL_M = 0.10        # "follows": |e| within ±0.1 m, the thesis's criterion for a survey (§4.4.3)
+
+
+def square_mission(radius: float, speed: float, arc_speed: float | None = None, **extra) -> dict:
+    """One clockwise lap of a 10 m square with corner radius R (R = 5 m: a circle), from its corner."""
+    s = SQUARE_SIDE
+    pts = [(0, 0), (s, 0), (s, s), (0, s), (0, 0), (s, 0)]
+    wps = [{"north": n, "east": e, "down": START_DEPTH_M, "radius": radius if 0 < i < len(pts) - 1 else 0.0}
+           for i, (n, e) in enumerate(pts)]
+    mode = {"speed_mode": "CS"} if arc_speed is None else {"speed_mode": "RS", "rs_factor": arc_speed / speed}
+    return {"waypoints": wps, "speed": speed, "k_e": 0.3, **mode, **extra}
+
+
+def square_run(radius: float, speed: float, arc_speed: float | None = None, **extra) -> dict:
+    m = run_mission(square_mission(radius, speed, arc_speed, **extra), eta0=(0.0, 0.0, START_DEPTH_M, 0, 0, 0.0),
+                    trace=True)
+    tr = m.pop("trace")
+    arcs = tr["role"] == "arc"
+    e = tr["e"]
+    res = {"speed_m_s": speed, "arc_speed_m_s": arc_speed if arc_speed is not None else speed,
+           "time_s": m["time_s"], "energy_wh": m["energy_wh"], "max_abs_e_m": m["cross_track"]["max"],
+           "e_bounds_m": [m["cross_track"]["min_signed"], m["cross_track"]["max_signed"]],
+           "max_abs_e_arcs_m": round(float(np.abs(e[arcs]).max()), 4) if arcs.any() else None,
+           "max_abs_e_lines_m": m["survey"]["max"]}
+    res["follows"] = bool(res["max_abs_e_m"] <= FOLLOW_TOL_M)
+    blocks = np.split(np.flatnonzero(arcs), np.flatnonzero(np.diff(np.flatnonzero(arcs)) > 1) + 1)
+    if arcs.any() and len(blocks) == 1:   # one circle (R = 5 m): does |e| keep growing ("further and further away")?
+        ea = np.abs(e[blocks[0]])
+        q = max(1, len(ea) // 4)
+        res["arc_e_first_quarter_m"] = round(float(ea[:q].max()), 4)
+        res["arc_e_last_quarter_m"] = round(float(ea[-q:].max()), 4)
+        res["drifts_away"] = bool(res["arc_e_last_quarter_m"] > res["arc_e_first_quarter_m"])
+    return res
+
+
+SQUARES = {  # §4.4.2: the speeds of each test
+    2.0: {"0.25-CS": (0.25, None, {}), "0.25-CS-lookahead-0.7": (0.25, None, {"arc_lookahead": 0.7}),
+          "0.25-reduced-0.05": (0.25, 0.05, {}), "0.1-CS": (0.1, None, {})},
+    3.0: {"0.25-CS": (0.25, None, {}), "0.25-reduced-0.2": (0.25, 0.2, {})},
+    5.0: {"0.3-CS": (0.3, None, {}), "0.15-CS": (0.15, None, {})},
+}
+
+
+def _square(radius: float):
+    def fn() -> dict:
+        runs = {k: square_run(radius, u, ua, **x) for k, (u, ua, x) in SQUARES[radius].items()}
+        if radius == 2.0:
+            ok = (not runs["0.25-CS"]["follows"]) and runs["0.1-CS"]["follows"]
+        elif radius == 5.0:
+            ok = runs["0.15-CS"]["follows"] and not runs["0.3-CS"]["follows"]
+        else:
+            ok = runs["0.25-reduced-0.2"]["max_abs_e_m"] < runs["0.25-CS"]["max_abs_e_m"]
+        return {"success": bool(ok), "sim_time_s": sum(r["time_s"] for r in runs.values()),
+                "metrics": {"radius_m": radius, "follow_tolerance_m": FOLLOW_TOL_M, **runs}}
+    return fn
+
+
+for _r in (2.0, 3.0, 5.0):
+    scenario(f"square-r{_r:g}", f"§4.4.2 square test, 10 m sides, corner radius {_r:g} m, at the thesis's speeds "
+                                f"(constant and reduced on the arcs): cross-track bounds")(_square(_r))
+
+
+ARC_SPEEDS = tuple(round(0.05 + 0.025 * i, 3) for i in range(12))      # 0.05 … 0.325 m/s
+
+
+@scenario("arc-speed-table", "the arc-speed rule's numbers: per corner radius (2, 3, 5 m) the highest constant "
+                             "speed (0.025 m/s steps) whose square lap stays within ±0.1 m")
+def arc_speed_table() -> dict:
+    table, detail = {}, {}
+    for radius in (2.0, 3.0, 5.0):
+        best = None
+        detail[f"{radius:g}"] = {}
+        for u in ARC_SPEEDS:
+            e = square_run(radius, u)["max_abs_e_m"]
+            detail[f"{radius:g}"][f"{u:.3f}"] = e
+            if e > FOLLOW_TOL_M:
+                break
+            best = u
+        table[f"{radius:g}"] = best
+    return {"success": all(v is not None for v in table.values()), "sim_time_s": 0.0,
+            "metrics": {"max_speed_m_s": table, "max_abs_e_m": detail, "tolerance_m": FOLLOW_TOL_M}}
+
+
+# --- lawnmowers at sea (§4.4.3) and LOS (§4.4.1, Fig. 4.23) -------------------------------------------
+def _lawnmower(spacing: float, radius: float, length: float, lines: int, speed: float, arc_speed: float | None):
+    lm = {"start_north": 0.0, "start_east": 0.0, "heading_deg": 90.0, "line_length": length, "spacing": spacing,
+          "n_lines": lines, "first_turn": "left", "down": START_DEPTH_M}
+    mode = {"speed_mode": "CS"} if arc_speed is None else {"speed_mode": "RS", "rs_factor": arc_speed / speed}
+    return {"lawnmower": lm, "strategy": "2", "radius": radius, "speed": speed, "k_e": 0.3, **mode}
+
+
+@scenario("lawnmower-10m", "§4.4.3: lines 10 m apart, R = 5 m (half circles), 0.2 m/s constant, two 15 m lines; "
+                           "thesis at sea: cross-track within [−0.06, 0.11] m")
+def lawnmower_10m() -> dict:
+    m = run_mission(_lawnmower(10.0, 5.0, 15.0, 2, 0.2, None))
+    b = [m["cross_track"]["min_signed"], m["cross_track"]["max_signed"]]
+    return {"success": m["cross_track"]["max"] <= 0.11, "sim_time_s": m["time_s"],
+            "metrics": {**_short(m), "e_bounds_m": b, "thesis_e_bounds_m": [-0.06, 0.11]}}
+
+
+@scenario("lawnmower-4m", "§4.4.3: lines 4 m apart, R = 2 m, 0.2 m/s on the lines and 0.1 m/s on the arcs, three "
+                          "16 m lines; thesis at sea: cross-track within ±0.1 m")
+def lawnmower_4m() -> dict:
+    m = run_mission(_lawnmower(4.0, 2.0, 16.0, 3, 0.2, 0.1))
+    b = [m["cross_track"]["min_signed"], m["cross_track"]["max_signed"]]
+    return {"success": m["cross_track"]["max"] <= 0.1, "sim_time_s": m["time_s"],
+            "metrics": {**_short(m), "e_bounds_m": b, "thesis_e_bounds_m": [-0.1, 0.1]}}
+
+
+def los_run(lookahead: float, speed: float = 0.3) -> dict:
+    """LOS (ψ_d = χ_d, 4.3) on the §4.3 lawnmower with zero radius, switching at R = 1 m (3.34)."""
+    m = run_mission(thesis_mission("3", guidance="los", lookahead=lookahead, speed=speed), trace=True)
+    tr = m.pop("trace")
+    err = np.degrees((tr["psi"] - tr["alpha"] + math.pi) % (2 * math.pi) - math.pi)
+    survey = tr["role"] == "survey"
+    idx = np.flatnonzero(survey)
+    lines = np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1) if len(idx) else []
+    amps, crossings = [], []
+    for line in lines:
+        e = tr["e"][line]
+        crossings.append(zero_crossings(e, CROSSING_DEADBAND_M))
+        # oscillation = what happens after the vehicle first reaches the line: ψ − α swinging about 0
+        # while e crosses the line and comes back; a monotone approach has no crossing and scores 0
+        first = crossing_indices(e, CROSSING_DEADBAND_M)
+        amps.append(round(oscillation_amplitude(err[line][first[0]:]), 3) if len(first) else 0.0)
+    return {"lookahead_m": lookahead, "speed_m_s": speed, "time_s": m["time_s"], "energy_wh": m["energy_wh"],
+            "heading_oscillation_amplitude_deg": max(amps) if amps else None,
+            "heading_oscillation_per_line_deg": amps, "cross_track_zero_crossings_per_line": crossings,
+            "max_abs_e_m": m["cross_track"]["max"], "survey_max_abs_e_m": m["survey"]["max"]}
+
+
+CROSSING_DEADBAND_M = 0.005   # a crossing of the line counts once e is beyond ±5 mm on the other side
+OSCILLATING_DEG = 1.0      # ψ − α swinging more than ±1° about the line after reaching it: oscillation
+
+
+@scenario("los-lawnmower-d1", "LOS with lookahead Δ = 1 m on the §4.3 lawnmower (Fig. 4.23b: oscillates)")
+def los_d1() -> dict:
+    r = los_run(1.0)
+    return {"success": r["heading_oscillation_amplitude_deg"] > OSCILLATING_DEG, "sim_time_s": r["time_s"],
+            "metrics": {**r, "oscillating_above_deg": OSCILLATING_DEG}}
+
+
+@scenario("los-lawnmower-d5", "LOS with lookahead Δ = 5 m on the §4.3 lawnmower (Fig. 4.23a: no oscillation)")
+def los_d5() -> dict:
+    r = los_run(5.0)
+    return {"success": r["heading_oscillation_amplitude_deg"] <= OSCILLATING_DEG, "sim_time_s": r["time_s"],
+            "metrics": {**r, "oscillating_above_deg": OSCILLATING_DEG}}

@@ -1,0 +1,165 @@
+"""``rov scenario table-4.8 [--json]``: the six §4.3 runs beside the thesis's Table 4.8 and Tables 4.2–4.7.
+
+The six missions run in a pool of two spawned processes (the machine has two cores; spawn, not fork,
+so nothing a parent holds is copied). Our "vertical" column is the starboard vertical thruster: the
+thesis prints one vertical column while its totals include both (e.g. ②RS: 7.8 + 7.8 + 1.0 + 0.4 + 0.4
+= 17.4 Wh).
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import time
+
+from core.scenarios import group
+
+ROWS = ("1", "2cs", "2rs", "3", "4cs", "4rs")
+LABELS = {"1": "①", "2cs": "② CS", "2rs": "② RS", "3": "③", "4cs": "④ CS", "4rs": "④ RS"}
+THESIS_ROWS = {  # Table 4.8
+    "1": {"time_s": 450.2, "energy_wh": 19.0, "max_cross_track_m": 0.2500, "mean_cross_track_m": 0.0138},
+    "2cs": {"time_s": 326.0, "energy_wh": 23.4, "max_cross_track_m": 0.5915, "mean_cross_track_m": 0.0840},
+    "2rs": {"time_s": 414.6, "energy_wh": 17.4, "max_cross_track_m": 0.1138, "mean_cross_track_m": 0.0260},
+    "3": {"time_s": 337.8, "energy_wh": 25.4, "max_cross_track_m": 0.9320, "mean_cross_track_m": 0.0709},
+    "4cs": {"time_s": 525.6, "energy_wh": 44.7, "max_cross_track_m": 0.5909, "mean_cross_track_m": 0.1526},
+    "4rs": {"time_s": 763.8, "energy_wh": 27.1, "max_cross_track_m": 0.1201, "mean_cross_track_m": 0.0409},
+}
+# Tables 4.2–4.7, columns starboard, port, lateral, vertical
+_FIELDS = ("min_rpm", "max_rpm", "mean_rpm", "min_force_n", "max_force_n", "mean_force_n", "max_effect_w",
+           "mean_effect_w", "energy_wh")
+_COLUMNS = ("starboard", "port", "lateral", "vertical")
+_T = {
+    "1": ((-1166.8, -1165.9, -882.8, 0), (848.8, 849.9, 898.9, 255.3), (548.8, 548.5, 154.5, 223.7),
+          (-72.2, -72.1, -72.2, 0), (83.0, 83.2, 74.8, 6.1), (38.3, 38.3, 2.7, 4.8), (242.6, 242.0, 348.2, 4.5),
+          (70.8, 70.8, 3.6, 3.2), (8.9, 8.9, 0.5, 0.4)),
+    "2cs": ((0, 0, -899.7, 0), (727.6, 728.9, 1028.8, 273.0), (656.0, 655.8, 272.8, 248.8), (0, 0, -75.0, 0),
+            (61.0, 61.2, 98.0, 6.9), (49.9, 49.9, 14.0, 5.8), (127.8, 128.5, 522.0, 5.4), (95.2, 95.1, 59.2, 4.2),
+            (8.6, 8.6, 5.4, 0.4)),
+    "2rs": ((0, 0, -409.25, 0), (672.7, 674.1, 455.4, 258.7), (562.2, 562.3, 209.3, 225.3), (0, 0, -15.5, 0),
+            (52.2, 52.4, 19.2, 6.2), (38.3, 38.3, 5.2, 4.8), (101.0, 101.7, 45.3, 4.6), (67.7, 67.7, 8.8, 3.2),
+            (7.8, 7.8, 1.0, 0.4)),
+    "3": ((-758.4, -692.1, -1450, 0), (889.7, 876.2, 1450, 319.9), (657.4, 655.0, 238.2, 248.0),
+          (-30.5, -25.4, -194.7, 0), (91.2, 88.5, 194.7, 9.5), (50.0, 49.8, 12.6, 5.7), (233.7, 223.3, 1461.6, 8.8),
+          (96.2, 95.7, 70.3, 4.1), (9.0, 9.0, 6.6, 0.4)),
+    "4cs": ((0, 0, -902.7, 0), (728.6, 728.9, 1027.3, 274.4), (650.9, 650.5, 375.1, 251.4), (0, 0, -75.5, 0),
+            (61.2, 61.2, 97.7, 7.0), (49.2, 49.2, 24.2, 5.9), (128.4, 128.5, 519.7, 5.5), (93.6, 93.5, 110.1, 4.3),
+            (13.7, 13.7, 16.8, 0.6)),
+    "4rs": ((0, 0, -406.7, 0), (672.8, 673.2, 460.5, 259.4), (515.1, 515.0, 246.7, 215.8), (0, 0, -15.3, 0),
+            (52.2, 52.2, 19.6, 6.2), (32.6, 32.6, 7.1, 4.4), (101.1, 101.3, 46.8, 4.7), (54.4, 54.4, 13.0, 2.8),
+            (11.5, 11.5, 2.8, 0.6)),
+}
+THESIS_THRUSTERS = {row: {c: {f: float(vals[i][j]) for i, f in enumerate(_FIELDS)} for j, c in enumerate(_COLUMNS)}
+                    for row, vals in _T.items()}
+OURS_OF = {"starboard": "starboard", "port": "port", "lateral": "lateral", "vertical": "vertical_stbd"}
+TIME_TOL, ENERGY_FLAG, CT_FLAG = 0.05, 0.25, 1.5
+# Why rows differ from the thesis (time beyond ±5 %, energy beyond 25 %, max cross-track beyond ×1.5).
+NOTES = {
+    "1": "time: DP holds the waypoint and turns with its own heading model (ω = 0.3 rad/s), ≈ 25 s per 90° "
+         "turn; the thesis gives no turn reference, but its lateral ±72 N peaks 'over a short period' show a "
+         "faster turn (``mission.turn.heading = filter``, the fast path-heading filter, takes 417 s, −7 %, "
+         "19.1 Wh, and saturates the longitudinal pair at −1450 RPM). Max cross-track: DP holds position through the turn; the "
+         "thesis's 0.25 m is its circle of acceptance, 'due to the lack of position control during heading "
+         "change' (§4.3.5).",
+    "2rs": "time: our run takes what its speeds give (378 s planned + start and stop); the thesis's RS runs "
+           "take ≈ 17 s more per slow section (② and ④ alike), which a lagging speed reference cannot explain "
+           "(a lag keeps the vehicle faster into a slow section and shortens it). Not reproduced.",
+    "4rs": "time: as ② RS, ≈ 17 s per loop more in the thesis than its speeds give (694 s planned).",
+    "4cs": "energy: the longitudinal pair matches (2 × 13.2 against 2 × 13.7 Wh); the lateral thruster "
+           "uses 5.8 against 16.8 Wh. Our allocation puts most of a yaw moment on the longitudinal pair "
+           "(arm 0.335 m against 0.166 m), where the thesis's lateral thruster 'has to work quite hard during "
+           "the turns in order to keep the heading' (Fig. 4.10); and our vehicle drifts less on the loops "
+           "(mean |e| 0.10 against 0.15 m), so less sideways thrust pulls it back.",
+}
+
+
+def run_row(row: str) -> dict:
+    from core.scenarios.paths import run_mission, thesis_mission
+
+    m = run_mission(thesis_mission(row))
+    return {"strategy": row, "time_s": m["time_s"], "energy_wh": m["energy_wh"],
+            "max_cross_track_m": m["cross_track"]["max"], "mean_cross_track_m": m["cross_track"]["mean"],
+            "survey": {"max_cross_track_m": m["survey"]["max"], "mean_cross_track_m": m["survey"]["mean"]},
+            "thesis": THESIS_ROWS[row], "thrusters": m["thrusters"], "thesis_thrusters": THESIS_THRUSTERS[row]}
+
+
+def run_all(processes: int = 2) -> list[dict]:
+    with multiprocessing.get_context("spawn").Pool(processes) as pool:
+        return pool.map(run_row, ROWS)
+
+
+def checks(rows: list[dict]) -> dict:
+    by = {r["strategy"]: r for r in rows}
+    time_ok = {r["strategy"]: abs(r["time_s"] / r["thesis"]["time_s"] - 1.0) <= TIME_TOL for r in rows}
+    e = {k: r["energy_wh"] for k, r in by.items()}
+    ranking = {"2rs_lowest": min(e, key=e.get) == "2rs", "4cs_highest": max(e, key=e.get) == "4cs",
+               "rs_below_cs_2": e["2rs"] < e["2cs"], "rs_below_cs_4": e["4rs"] < e["4cs"]}
+    flags = {}
+    for r in rows:
+        why = []
+        de = r["energy_wh"] / r["thesis"]["energy_wh"] - 1.0
+        if abs(de) > ENERGY_FLAG:
+            why.append(f"energy {de:+.0%}")
+        ct = r["max_cross_track_m"] / r["thesis"]["max_cross_track_m"]
+        if ct > CT_FLAG or ct < 1.0 / CT_FLAG:
+            why.append(f"max cross-track ×{ct:.2f}")
+        if why:
+            flags[r["strategy"]] = why
+    return {"time_within_5_percent": time_ok, "energy_ranking": ranking, "to_explain": flags, "notes": NOTES,
+            "energy_order_ours": sorted(e, key=e.get),
+            "energy_order_thesis": sorted(THESIS_ROWS, key=lambda k: THESIS_ROWS[k]["energy_wh"])}
+
+
+def _pct(a: float, b: float) -> str:
+    return f"{(a / b - 1.0) * 100:+5.1f}%"
+
+
+def format_tables(rows: list[dict], chk: dict) -> str:
+    out = ["Table 4.8 — ours (twin minerva-thesis, lock-step 50 Hz) beside the thesis (Kørte 2011)", "",
+           f"{'':7s} {'time [s]':>24s}   {'energy [Wh]':>22s}   {'max CT [m]':>16s}   {'mean CT [m]':>16s}   "
+           f"{'survey lines max/mean':>22s}",
+           f"{'':7s} {'ours':>8s} {'thesis':>7s} {'diff':>7s}   {'ours':>6s} {'thesis':>6s} {'diff':>7s}   "
+           f"{'ours':>7s} {'thesis':>7s}   {'ours':>7s} {'thesis':>7s}"]
+    for r in rows:
+        t = r["thesis"]
+        out.append(f"{LABELS[r['strategy']]:7s} {r['time_s']:8.1f} {t['time_s']:7.1f} {_pct(r['time_s'], t['time_s'])}"
+                   f"   {r['energy_wh']:6.1f} {t['energy_wh']:6.1f} {_pct(r['energy_wh'], t['energy_wh'])}"
+                   f"   {r['max_cross_track_m']:7.4f} {t['max_cross_track_m']:7.4f}"
+                   f"   {r['mean_cross_track_m']:7.4f} {t['mean_cross_track_m']:7.4f}"
+                   f"   {r['survey']['max_cross_track_m']:9.4f} / {r['survey']['mean_cross_track_m']:.4f}")
+    out += ["", "Cross-track: whole mission as Table 4.8 (arcs, loops and ① turns included); 'survey lines': "
+                "the survey lines alone.", ""]
+    names = {"min_rpm": "Min RPM", "max_rpm": "Max RPM", "mean_rpm": "Mean |RPM|", "min_force_n": "Min Force [N]",
+             "max_force_n": "Max Force [N]", "mean_force_n": "Mean |Force| [N]", "max_effect_w": "Max Effect [W]",
+             "mean_effect_w": "Mean Effect [W]", "energy_wh": "Energy [Wh]"}
+    for n, r in enumerate(rows):
+        out.append(f"Table 4.{n + 2} — {LABELS[r['strategy']]}: time {r['time_s']:.1f} s (thesis {r['thesis']['time_s']}), "
+                   f"total energy {r['energy_wh']:.2f} Wh (thesis {r['thesis']['energy_wh']})   [ours | thesis]")
+        out.append(f"{'':18s}" + "".join(f"{c.capitalize():>22s}" for c in _COLUMNS))
+        for f in _FIELDS:
+            cells = "".join(f"{r['thrusters'][OURS_OF[c]][f]:>11.1f} |{r['thesis_thrusters'][c][f]:>8.1f}"
+                            for c in _COLUMNS)
+            out.append(f"{names[f]:18s}{cells}")
+        out.append("")
+    t_ok = ", ".join(f"{LABELS[k]} {'ok' if v else 'OUT'}" for k, v in chk["time_within_5_percent"].items())
+    out.append(f"times within ±5 %: {t_ok}")
+    out.append("energy ranking: " + ", ".join(f"{k} {'yes' if v else 'NO'}" for k, v in chk["energy_ranking"].items()))
+    out.append("energy order, low → high: ours " + " < ".join(LABELS[k] for k in chk["energy_order_ours"]) +
+               "; thesis " + " < ".join(LABELS[k] for k in chk["energy_order_thesis"]))
+    for k, why in chk["to_explain"].items():
+        out.append(f"differs: {LABELS[k]}: {', '.join(why)}")
+    out += ["", "Notes:"] + [f"  {LABELS[k]} — {text}" for k, text in NOTES.items()]
+    return "\n".join(out)
+
+
+@group("table-4.8")
+def table_48(args) -> int:
+    t0 = time.perf_counter()
+    rows = run_all()
+    chk = checks(rows)
+    wall = time.perf_counter() - t0
+    if getattr(args, "json", False):
+        print(json.dumps({"rows": rows, "checks": chk, "wall_time_s": round(wall, 2)}))
+    else:
+        print(format_tables(rows, chk))
+        print(f"\n(six runs, {sum(r['time_s'] for r in rows):.0f} s simulated, in {wall:.1f} s on two processes)")
+    return 0

@@ -1,0 +1,112 @@
+"""The path-following scenarios as issue 4 states them, with the twin's figures (minerva-thesis).
+
+Where the twin does not reproduce the thesis the test pins what it does instead, so a change is
+noticed either way: ① and the RS rows run 8–9 % off the thesis's times (see table48 notes), R = 5 m
+at 0.3 m/s overshoots but does not drift away, and LOS with Δ = 1 m oscillates only as a damped
+swing after each switch.
+"""
+
+import pytest
+
+from core import scenarios
+from core.scenarios import table48
+from core.scenarios.paths import los_run, run_mission, square_run, thesis_mission
+
+
+@pytest.fixture(scope="module")
+def rows():
+    return {r["strategy"]: r for r in table48.run_all()}
+
+
+def test_table_48_times(rows):
+    ratio = {k: r["time_s"] / r["thesis"]["time_s"] for k, r in rows.items()}
+    for k in ("2cs", "3", "4cs"):
+        assert ratio[k] == pytest.approx(1.0, abs=0.05), (k, ratio[k])
+    # known: the thesis's RS runs take ≈ 17 s more per slow section than their own speeds give
+    assert ratio["2rs"] == pytest.approx(0.92, abs=0.03) and ratio["4rs"] == pytest.approx(0.91, abs=0.03)
+    # ①: DP turns on the spot with its gentle heading model (the thesis's turn is not described)
+    assert ratio["1"] == pytest.approx(1.09, abs=0.04)
+
+
+def test_table_48_energy_ranking_is_the_thesis(rows):
+    chk = table48.checks(list(rows.values()))
+    assert all(chk["energy_ranking"].values()), chk["energy_ranking"]
+    assert chk["energy_order_ours"] == chk["energy_order_thesis"]
+
+
+def test_table_48_cross_track(rows):
+    ct = {k: r["max_cross_track_m"] for k, r in rows.items()}
+    assert ct["2rs"] < ct["2cs"] and ct["4rs"] < ct["4cs"] and ct["3"] == max(ct.values())
+    assert 0.6 < ct["3"] / 0.932 < 1.1 and 0.6 < ct["2cs"] / 0.5915 < 1.1
+    for k, r in rows.items():                              # every survey line held far tighter than the turns
+        assert r["survey"]["max_cross_track_m"] <= r["max_cross_track_m"]
+    assert rows["1"]["survey"]["max_cross_track_m"] < 0.05
+
+
+def test_table_48_thruster_tables(rows):
+    for k, r in rows.items():
+        th, ours = r["thesis_thrusters"], r["thrusters"]
+        assert set(ours) == {"lateral", "vertical_stbd", "vertical_port", "port", "starboard"}
+        assert sum(v["energy_wh"] for v in ours.values()) == pytest.approx(r["energy_wh"], abs=0.01)
+        # the calibrated twin: ≈ 50 N per longitudinal thruster at 0.3 m/s, ≈ 5 N per vertical thruster
+        # (① excepted: its 25 s turns at rest bring its mean force down, 33 N against 38 N)
+        if k != "1":
+            assert ours["starboard"]["mean_force_n"] == pytest.approx(th["starboard"]["mean_force_n"], rel=0.12)
+        assert ours["vertical_stbd"]["mean_force_n"] == pytest.approx(5.0, abs=0.3)
+        assert max(abs(v["min_rpm"]) for v in ours.values()) <= 1450.0 and max(v["max_rpm"] for v in ours.values()) <= 1450.0
+
+
+def test_table_48_group_json_shape(rows, capsys):
+    # the JSON the group prints, from rows already computed
+    out = [rows[k] for k in table48.ROWS]
+    for r in out:
+        assert set(r) >= {"strategy", "time_s", "energy_wh", "max_cross_track_m", "mean_cross_track_m", "thesis",
+                          "thrusters"}
+        assert set(r["thesis"]) == {"time_s", "energy_wh", "max_cross_track_m", "mean_cross_track_m"}
+    text = table48.format_tables(out, table48.checks(out))
+    assert "Table 4.8" in text and "Table 4.7" in text and "times within ±5 %" in text
+    for k in table48.checks(out)["to_explain"]:             # every flagged row has its explanation
+        assert k in table48.NOTES
+
+
+def test_square_r2_overshoots_at_025_and_follows_at_01():
+    fast, slow = square_run(2.0, 0.25), square_run(2.0, 0.1)
+    assert not fast["follows"] and fast["max_abs_e_arcs_m"] > 0.25
+    assert slow["follows"] and slow["max_abs_e_m"] < 0.07
+
+
+def test_square_r5_follows_at_015_and_not_at_03():
+    fast, slow = square_run(5.0, 0.3), square_run(5.0, 0.15)
+    assert slow["follows"] and slow["max_abs_e_m"] < 0.06
+    assert not fast["follows"] and fast["max_abs_e_m"] > 0.15
+    assert not fast["drifts_away"]                         # the twin recovers on the circle; the sea trial did not
+
+
+def test_los_lookahead_1_swings_5_does_not():
+    d1, d5 = los_run(1.0), los_run(5.0)
+    assert d1["heading_oscillation_amplitude_deg"] > 2.0 and max(d1["cross_track_zero_crossings_per_line"]) >= 2
+    assert d5["heading_oscillation_amplitude_deg"] == 0.0 and max(d5["cross_track_zero_crossings_per_line"]) == 0
+    assert d1["max_abs_e_m"] == pytest.approx(1.0, abs=0.01)       # the switch 1 m before each corner (3.34)
+
+
+def test_decel_before_arc_beats_rs_on_max_cross_track():
+    rs = run_mission(thesis_mission("2rs"))
+    decel = run_mission(thesis_mission("2rs", speed_mode="decel"))
+    same_time = run_mission(thesis_mission("2rs", speed_mode="decel", rs_factor=0.14 / 0.3))
+    assert decel["cross_track"]["max"] < 0.6 * rs["cross_track"]["max"]
+    assert decel["time_s"] > rs["time_s"]                  # braking early costs time at the same arc speed …
+    assert same_time["time_s"] <= rs["time_s"]             # … which a faster arc, flown from its entry, buys back
+    assert same_time["cross_track"]["max"] < 0.75 * rs["cross_track"]["max"]
+
+
+@pytest.mark.parametrize("name, bound", [("lawnmower-10m", 0.11), ("lawnmower-4m", 0.1)])
+def test_sea_trial_lawnmowers_stay_in_the_thesis_bounds(name, bound):
+    r = scenarios.run(name)
+    assert r["success"] and r["metrics"]["max_cross_track_m"] <= bound
+
+
+@pytest.mark.parametrize("radius, speed", [(2.0, 0.125), (3.0, 0.15), (5.0, 0.2)])
+def test_arc_speed_table_is_the_twins_square_test(radius, speed):
+    # the rule's numbers (core.guidance.speed.TWIN_ARC_SPEED_TABLE): within ±0.1 m at the table's speed,
+    # outside one 0.025 m/s step faster
+    assert square_run(radius, speed)["max_abs_e_m"] <= 0.1 < square_run(radius, speed + 0.025)["max_abs_e_m"]

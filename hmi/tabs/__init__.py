@@ -8,6 +8,8 @@ Later issues add their tab by adding its module here.
 TAB_MODULES = (
     "hmi.tabs.dp",
     "hmi.tabs.joystick",
+    "hmi.tabs.path",
+    "hmi.tabs.lawnmower",
     "hmi.tabs.avoidance",
     "hmi.tabs.parameters",
     "hmi.tabs.events",

@@ -69,12 +69,12 @@ class Core:
         self.params = registry or build_registry(vehicle)
         self.controller = Controller(vehicle)
         self.allocator = Allocator(vehicle)
-        all_modes = mode_registry.make_all(vehicle) + list(modes or [])
+        shared: dict = {}                   # one per core: modes and filters that share state use it
+        all_modes = mode_registry.make_all(vehicle, shared) + list(modes or [])
         self.supervisor = Supervisor({m.name: m for m in all_modes})
         for mode in self.supervisor.modes.values():   # modes that hand over to others (mission → DP hold)
-            if hasattr(mode, "bind"):
-                mode.bind(self.supervisor)
-        self.filters = mode_registry.make_filters(vehicle)
+            mode.bind(self.supervisor)
+        self.filters = mode_registry.make_filters(vehicle, shared)
         self.queue = CommandQueue()
         self.ctx = Context(vehicle=vehicle, params=self.params, limits=Limits.from_registry(self.params),
                            h=h or 1.0 / self.params["loop.rate_hz"])

@@ -63,6 +63,10 @@ class Mode(ABC):
     documents: dict[str, Callable[[], Any]] = field(default_factory=dict)
     requires_armed: bool = True
 
+    def bind(self, supervisor) -> None:
+        """Called once core is built: a mode that hands over to another (mission done → DP hold)
+        keeps the supervisor; most modes need nothing."""
+
     def enter(self, ctx: "Context", m: "Measurement") -> None:
         pass
 

@@ -200,5 +200,5 @@ class DPMode(Mode):
         return {"setpoint": self._setpoint_out(), "waiting": self.waiting, "wait_events": self.wait_events}
 
 
-def make(vehicle) -> DPMode:
+def make(vehicle, shared: dict) -> DPMode:
     return DPMode()

@@ -187,5 +187,5 @@ class JoystickMode(Mode):
         }}
 
 
-def make(vehicle) -> JoystickMode:
+def make(vehicle, shared: dict) -> JoystickMode:
     return JoystickMode()

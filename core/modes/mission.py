@@ -317,5 +317,5 @@ class MissionMode(Mode):
         return doc
 
 
-def make(vehicle) -> MissionMode:
+def make(vehicle, shared: dict) -> MissionMode:
     return MissionMode()

@@ -1,8 +1,9 @@
 """Which guidance modes and reference filters core has.
 
-A mode module provides ``declare(reg, vehicle)`` for its parameters and ``make(vehicle) -> Mode``;
-a filter module ``declare`` and ``make_filter(vehicle) -> ReferenceFilter``. Adding one is one line
-in ``MODE_MODULES`` or ``FILTER_MODULES``."""
+A mode module provides ``declare(reg, vehicle)`` for its parameters and ``make(vehicle, shared) ->
+Mode``; a filter module ``declare`` and ``make_filter(vehicle, shared) -> ReferenceFilter``.
+``shared`` is one dict per core, for modes and filters that must share state (the avoidance mode
+and filter share one map). Adding one is one line in ``MODE_MODULES`` or ``FILTER_MODULES``."""
 
 from __future__ import annotations
 
@@ -30,9 +31,9 @@ def declare_all(reg: Registry, vehicle: Vehicle) -> None:
         module.declare(reg, vehicle)
 
 
-def make_all(vehicle: Vehicle) -> list[Mode]:
-    return [module.make(vehicle) for module in _modules(MODE_MODULES)]
+def make_all(vehicle: Vehicle, shared: dict) -> list[Mode]:
+    return [module.make(vehicle, shared) for module in _modules(MODE_MODULES)]
 
 
-def make_filters(vehicle: Vehicle) -> list[ReferenceFilter]:
-    return [module.make_filter(vehicle) for module in _modules(FILTER_MODULES)]
+def make_filters(vehicle: Vehicle, shared: dict) -> list[ReferenceFilter]:
+    return [module.make_filter(vehicle, shared) for module in _modules(FILTER_MODULES)]

@@ -20,10 +20,10 @@ from __future__ import annotations
 
 from core.modes.avoid.mode import AvoidCmd, AvoidMode
 from core.modes.avoid.params import declare
-from core.modes.avoid.shared import shared
+from core.modes.avoid.shared import system_of
 
 __all__ = ["AvoidCmd", "AvoidMode", "declare", "make"]
 
 
-def make(vehicle) -> AvoidMode:
-    return AvoidMode(system=shared(vehicle, "mode"))
+def make(vehicle, shared: dict) -> AvoidMode:
+    return AvoidMode(system=system_of(shared))

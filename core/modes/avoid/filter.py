@@ -25,7 +25,7 @@ import math
 
 from core.modes.avoid.params import declare as declare  # noqa: PLC0414  (registry entry point)
 from core.modes.avoid.navigator import position_ok
-from core.modes.avoid.shared import Avoidance, shared
+from core.modes.avoid.shared import Avoidance, system_of
 from core.modes.avoid.status import status as avoidance_status
 from core.modes.base import POSITION, VELOCITY, Reference, ReferenceFilter
 from core.angles import wrap_pi
@@ -178,5 +178,5 @@ class AvoidFilter(ReferenceFilter):
         return avoidance_status(self.system.nav, self.intervening)
 
 
-def make_filter(vehicle) -> AvoidFilter:
-    return AvoidFilter(shared(vehicle, "filter"))
+def make_filter(vehicle, shared: dict) -> AvoidFilter:
+    return AvoidFilter(system_of(shared))

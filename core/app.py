@@ -16,11 +16,29 @@ from twin.twin import Twin
 from twin.vehicle import load_vehicle
 
 log = logging.getLogger("rov.core")
+RT_PRIORITY = 20          # SCHED_FIFO priority of the loop thread (1–99); Zenoh and the HMI stay normal
+
+
+def realtime_priority(priority: int = RT_PRIORITY) -> str:
+    """Give the calling thread (core's loop) real-time scheduling, so browsers and other work on the
+    same computer cannot delay a step. Falls back to a raised nice value, then to nothing; says which."""
+    import os
+
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        return f"SCHED_FIFO {priority}"
+    except (AttributeError, PermissionError, OSError):
+        pass
+    try:
+        os.nice(-10)
+        return "nice -10"
+    except (AttributeError, PermissionError, OSError):
+        return "normal (no permission for real-time scheduling)"
 
 
 def serve(vehicle_name: str = "minerva-thesis", endpoint: str = "tcp/127.0.0.1:7447", vehicle_id: str = "rov1",
           rate_hz: float | None = None, ready: threading.Event | None = None, stop: threading.Event | None = None,
-          on_ready=None) -> int:
+          on_ready=None, realtime: bool = True) -> int:
     """Run core with the twin until ``stop`` is set or SIGINT/SIGTERM; returns an exit code."""
     vehicle = load_vehicle(vehicle_name)
     twin = Twin(vehicle)
@@ -38,6 +56,9 @@ def serve(vehicle_name: str = "minerva-thesis", endpoint: str = "tcp/127.0.0.1:7
             on_ready(core)
         if ready is not None:
             ready.set()
+        if realtime:
+            # after the Zenoh session exists: its own threads keep normal priority
+            print(f"core: loop scheduling {realtime_priority()}", flush=True)
         try:
             runner.run()
         finally:

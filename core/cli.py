@@ -109,7 +109,7 @@ def cmd_core(args) -> int:
     from core.app import serve
 
     print(f"core: vehicle {args.vehicle}, id {args.vehicle_id}, Zenoh router on {args.endpoint}", flush=True)
-    return serve(args.vehicle, args.endpoint, args.vehicle_id, args.rate)
+    return serve(args.vehicle, args.endpoint, args.vehicle_id, args.rate, realtime=not args.no_realtime)
 
 
 def cmd_up(args) -> int:
@@ -199,6 +199,8 @@ def build_parser() -> argparse.ArgumentParser:
     _common(p)
     p.add_argument("--vehicle", default="minerva-thesis", help="vehicle description (default minerva-thesis)")
     p.add_argument("--rate", type=float, default=None, help="loop rate in Hz (default: parameter loop.rate_hz, 50)")
+    p.add_argument("--no-realtime", action="store_true",
+                   help="do not ask for real-time (SCHED_FIFO) scheduling of the loop thread")
     p.set_defaults(fn=cmd_core)
 
     p = sub.add_parser("hmi", help="the browser HMI, a Zenoh client of core",

@@ -60,6 +60,7 @@ class RealTime:
         self.clock = clock
         self._stop = threading.Event()
         self.overruns = 0
+        self.missed_periods = 0
         self.period_error_ms = 0.0
         self.step_time_ms = 0.0
         self.max_period_error_ms = 0.0
@@ -103,10 +104,12 @@ class RealTime:
                 # do not replay missed steps in a burst: the next one starts on the next whole period
                 missed = int((after - deadline) / period) + 1
                 deadline += missed * period
+                self.missed_periods += missed
 
     def loop_stats(self) -> Loop:
         mean, p99, worst = self._stats
         return Loop(rate_hz=self.core.rate_hz, period_error_ms=round(self.period_error_ms, 3),
                     step_time_ms=round(self.step_time_ms, 3), overruns=self.overruns,
+                    missed_periods=self.missed_periods,
                     period_error_mean_ms=round(mean, 3), period_error_p99_ms=round(p99, 3),
                     period_error_max_ms=round(worst, 3))

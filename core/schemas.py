@@ -92,6 +92,7 @@ class Loop(msgspec.Struct, kw_only=True):
     period_error_ms: float = 0.0       # start of this step minus its deadline
     step_time_ms: float = 0.0          # how long the previous step took
     overruns: int = 0                  # steps that took longer than the period, so far
+    missed_periods: int = 0            # periods skipped after overruns (not replayed), so far
     period_error_mean_ms: float = 0.0  # over the last STATS_WINDOW steps
     period_error_p99_ms: float = 0.0
     period_error_max_ms: float = 0.0

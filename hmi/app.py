@@ -27,7 +27,7 @@ from twin.vehicle import load_vehicle
 
 log = logging.getLogger("rov.hmi")
 FAST_HZ = 30.0
-EVERY_GRAPHS, EVERY_STATUS, EVERY_SLOW = 6, 8, 15     # in fast ticks: 5 Hz, ~4 Hz, 2 Hz
+EVERY_GRAPHS, EVERY_STATUS, EVERY_SLOW = 12, 8, 15    # in fast ticks: 2.5 Hz, ~4 Hz, 2 Hz
 
 
 def _mesh_bytes(name: str) -> bytes:
@@ -69,6 +69,7 @@ class HmiApp:
         self.server.on_client_disconnect(self._disconnect)
         self._thread = threading.Thread(target=self._run, name="hmi-update", daemon=True)
         self.ticks = 0
+        self._last_link = None
 
     @property
     def url(self) -> str:
@@ -128,6 +129,7 @@ class HmiApp:
         if new_states:
             self.latest = new_states[-1]
         link, age = self.link.status()
+        link_changed, self._last_link = link != self._last_link, link     # a lost link shows at once
         with self._sessions_lock:
             sessions = list(self.sessions.values())
         latest = self.latest
@@ -140,7 +142,7 @@ class HmiApp:
         if k % EVERY_GRAPHS == 0:
             for sess in sessions:
                 sess.graphs.update()
-        if k % EVERY_STATUS == 0:
+        if k % EVERY_STATUS == 0 or link_changed:
             holder = self.arbiter.holder
             holder_name = None if holder is None else self.arbiter.name_of(holder)
             events = self.link.drain_events()

@@ -17,7 +17,7 @@ import viser.uplot as uplot
 from hmi.store import TelemetryStore
 
 WINDOWS = {"30 s": 30.0, "1 min": 60.0, "2 min": 120.0, "5 min": 300.0, "10 min": 600.0}
-MAX_POINTS = 500
+MAX_POINTS = 360
 ACTUAL, DESIRED = "#1565c0", "#ef6c00"
 THRUSTER_COLORS = ("#6a1b9a", "#00897b", "#43a047", "#c62828", "#1e88e5", "#8d6e63", "#fdd835", "#546e7a")
 
@@ -84,7 +84,8 @@ class GraphPanel:
         cfg = [uplot.Series(label="t [s]")] + [
             uplot.Series(label=label, stroke=colour, width=1.5, **({"dash": [6, 4]} if dashed else {}))
             for _, label, colour, dashed in series]
-        return gui.add_uplot(data, tuple(cfg), title=title, scales={"x": uplot.Scale(time=False)}, aspect=2.2)
+        return gui.add_uplot(data, tuple(cfg), title=title, scales={"x": uplot.Scale(time=False)}, aspect=2.2,
+                             axes=(uplot.Axis(), uplot.Axis(size=64)))    # room for "-1,000" on the y axis
 
     # --- updates -------------------------------------------------------------------------------------
     def update(self) -> None:

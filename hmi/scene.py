@@ -61,6 +61,8 @@ class VehicleScene:
                                            thickness=2.0, thickness_units="screen", visible=False)
         self.obstacles = None
         self.map_version = None
+        self.map_source = None
+        self.obstacle_cells = 0
         self._trail: deque = deque(maxlen=TRAIL_POINTS)
         self._last_trail_point = None
 
@@ -120,6 +122,8 @@ class VehicleScene:
             self.obstacles.remove()
             self.obstacles = None
         self.map_version = None if doc is None else doc["version"]
+        self.map_source = None if doc is None else doc.get("source")
+        self.obstacle_cells = 0 if doc is None else len(doc["nonzero"])
         if not doc or not doc["nonzero"]:
             return
         cell = doc["cell_size"]
@@ -150,7 +154,7 @@ def camera_preset(client: viser.ClientHandle, preset: str, eta) -> None:
     cam = client.camera
     if preset == "top":
         cam.up_direction = (1.0, 0.0, 0.0)        # north at the top of the screen
-        cam.position = (n - 0.001, e, d - 35.0)
+        cam.position = (n - 0.001, e, d - 15.0)
         cam.look_at = (n, e, d)
     elif preset == "chase":
         cam.up_direction = (0.0, 0.0, -1.0)

@@ -83,7 +83,10 @@ class ClientSession:
         colour = {True: "green", False: "red", None: "yellow"}[ok]
         self.client.add_notification(title, body, color=colour, auto_close_seconds=4.0 if ok else 8.0)
 
-    def confirm(self, title: str, body: str, action) -> None:
+    def confirm(self, title: str, body: str, action, command: str = "", from_client=None) -> None:
+        if from_client is not None and not self.app.arbiter.may_command(from_client):
+            self.notify(f"{command} refused", "this browser is an observer: press Take control first", ok=False)
+            return
         with self.client.gui.add_modal(title) as modal:
             self.client.gui.add_markdown(body)
             yes = self.client.gui.add_button("Confirm", color="red")

@@ -52,9 +52,11 @@ class StatusBar:
                                        hint="Become the one browser that commands the vehicle")
         self.estop.on_click(lambda ev: session.command("estop", {}, from_client=ev.client_id, any_browser=True))
         self.arm.on_click(lambda ev: session.confirm("Arm the thrusters?", "The thrusters may start turning.",
-                                                     lambda: session.command("arm", {}, from_client=ev.client_id)))
+                                                     lambda: session.command("arm", {}, from_client=ev.client_id),
+                                                     command="arm", from_client=ev.client_id))
         self.disarm.on_click(lambda ev: session.confirm("Disarm?", "Thrusters stop; the vehicle drifts in idle mode.",
-                                                        lambda: session.command("disarm", {}, from_client=ev.client_id)))
+                                                        lambda: session.command("disarm", {}, from_client=ev.client_id),
+                                                        command="disarm", from_client=ev.client_id))
         self.reset.on_click(lambda ev: session.command("reset", {}, from_client=ev.client_id))
         self.take.on_click(lambda ev: session.take_control(ev.client_id))
         for w in (self.arm, self.disarm, self.reset):

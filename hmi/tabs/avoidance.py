@@ -28,6 +28,7 @@ class AvoidanceTab:
         gui.add_markdown("**Collision avoidance** — Vector Field Histogram on core's certainty grid, as its own "
                          "mode towards waypoints or as the filter on every other mode (Fig. 6.1).")
         self.leds = gui.add_html(self._leds(None))
+        self.map_info = gui.add_html(self._map_info())
         with gui.add_folder("Map"):
             self.map_name = gui.add_dropdown("Shipped map", map_names())
             self.load = gui.add_button("Load map", icon=viser.Icon.MAP)
@@ -78,6 +79,7 @@ class AvoidanceTab:
     def update(self, state) -> None:
         av = None if state is None else state.get("guidance", {}).get("avoidance")
         self.leds.content = self._leds(av)
+        self.map_info.content = self._map_info()
         self.histogram.content = polar_svg(av, None if state is None else math.degrees(state["eta"][5]))
         if av is not None and bool(av.get("filter_enabled")) != self.filter.value:
             self.filter.value = bool(av.get("filter_enabled"))
@@ -89,6 +91,14 @@ class AvoidanceTab:
                                       fold_by=2, expand_first=False)
         else:
             self.form.refresh(params)
+
+    def _map_info(self) -> str:
+        scene = self.session.app.scene
+        if scene.map_version is None:
+            return '<div data-testid="map-info" data-cells="0">no map from core yet</div>'
+        return (f'<div data-testid="map-info" data-version="{scene.map_version}" data-cells="{scene.obstacle_cells}">'
+                f'map {scene.map_source or "drawn"} (version {scene.map_version}): {scene.obstacle_cells} occupied '
+                'cells drawn in 3D</div>')
 
     @staticmethod
     def _leds(av: dict | None) -> str:

@@ -37,8 +37,8 @@ class DPTab:
         with gui.add_folder("Set-point"):
             self.north = gui.add_number("North [m]", 0.0, step=0.1)
             self.east = gui.add_number("East [m]", 0.0, step=0.1)
-            self.down = gui.add_number("Down [m]", 0.0, min=0.0, step=0.1)
-            self.heading = gui.add_number("Heading [deg]", 0.0, min=-360.0, max=360.0, step=1.0)
+            self.down = gui.add_number("Down [m]", 0.0, step=0.1)          # limits: core says why, no silent clamp
+            self.heading = gui.add_number("Heading [deg]", 0.0, step=1.0)
             self.send = gui.add_button("Go to set-point", color="blue", icon=viser.Icon.TARGET)
             self.copy = gui.add_button("Copy vehicle position", icon=viser.Icon.COPY)
         with gui.add_folder("Mode"):
@@ -46,7 +46,7 @@ class DPTab:
             self.hold = gui.add_button("Hold here", icon=viser.Icon.HAND_STOP)
             self.idle = gui.add_button("Idle (thrusters off)", icon=viser.Icon.PLAYER_PAUSE)
         with gui.add_folder("Jog (body frame)"):
-            self.jog_step = gui.add_number("Jog step [m]", 1.0, min=0.1, max=10.0, step=0.1)
+            self.jog_step = gui.add_number("Jog step [m]", 1.0, step=0.1)
             self.jogs = [gui.add_button(label, icon=icon) for label, icon, _ in JOGS]
         self.form = None
         self._gui = gui

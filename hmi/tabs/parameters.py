@@ -15,13 +15,15 @@ class ParametersTab:
         self.session = session
         self.gui = gui
         self.intro = gui.add_markdown("Waiting for core's parameter list …")
+        self.box = gui.add_folder(None)      # the form arrives later, outside the tab's `with`: keep it here
         self.form = None
 
     def on_params(self, params: list[dict]) -> None:
         if self.form is None:
             self.intro.content = (f"**{len(params)} parameters** from core's registry. Edit, then *Apply*: all changes "
                                   "go in one command, applied together at the start of a step or refused whole.")
-            self.form = ParamForm(self.session, self.gui, params, label="Apply changes")
+            with self.box:
+                self.form = ParamForm(self.session, self.gui, params, label="Apply changes")
         else:
             self.form.refresh(params)
 

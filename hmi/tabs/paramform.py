@@ -78,7 +78,9 @@ class ParamForm:
         elif p["kind"] == "choice":
             w = gui.add_dropdown(short, tuple(p["choices"]), initial_value=p["value"], hint=hint)
         else:
-            w = gui.add_number(short + unit, p["value"], min=p["min"], max=p["max"], step=_step(p), hint=hint)
+            # no min/max on the widget: the browser would clamp a typed 99 to the maximum without a word;
+            # check() and core refuse it with the reason instead
+            w = gui.add_number(short + unit, p["value"], step=_step(p), hint=hint)
         self.widgets[name] = w
         self.specs[name] = p
         self.core_values[name] = p["value"]

@@ -1,0 +1,416 @@
+"""HMI benchmark (``rov bench hmi [--json]``): telemetry-to-browser latency, the HMI server's CPU share,
+and core's loop timing with browsers attached.
+
+It starts ``rov core`` and ``rov hmi`` as subprocesses on free ports of 127.0.0.1, then:
+
+1. samples core's loop statistics (``state.loop``) for ``--seconds`` with the HMI up and no browser;
+2. attaches one headless chromium (Debian's ``/usr/bin/chromium`` through Playwright, software WebGL)
+   and, for ``--seconds``, records in the page — with a MutationObserver on the element
+   ``data-testid=telemetry-clock`` — ``Date.now()/1000 - data-wall`` for every new telemetry step
+   shown (``data-wall`` is core's Unix time when it built that state message, so this is core →
+   Zenoh → HMI → websocket → DOM), and the HMI process's CPU time from ``/proc/<pid>/stat``;
+3. attaches two more browsers and measures the same with three, plus core's loop statistics again.
+
+Core and browsers share the machine here, whereas in service the browsers run on the operators'
+computers: by default they run at niceness 10 (``--browser-nice 0`` for equal priority, the worst
+case). The 1-minute load average is reported with each phase.
+
+Core's state message has ``loop.period_error_ms`` and ``loop.step_time_ms`` of each step and a running
+``overruns`` count; it does not publish periods core skipped after an overrun (those steps never
+happen, so no sample shows them) — ``overruns`` is the only trace of them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import os
+import shutil
+import signal
+import socket
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import urllib.request
+from pathlib import Path
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                  "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+VIEWPORT = {"width": 1600, "height": 1000}
+LOOPBACK = "127.0.0.1"
+REPO = Path(__file__).resolve().parent.parent
+
+# Installed in the page: one latency sample per new telemetry step shown.
+LATENCY_PROBE = """() => {
+  window.__latency = [];
+  let lastStep = null;
+  const read = () => {
+    const el = document.querySelector('[data-testid=telemetry-clock]');
+    if (!el) return;
+    const step = el.getAttribute('data-step');
+    if (step === null || step === lastStep) return;
+    lastStep = step;
+    const wall = parseFloat(el.getAttribute('data-wall'));
+    if (wall > 0) window.__latency.push(Date.now() / 1000 - wall);
+  };
+  if (window.__latencyObserver) window.__latencyObserver.disconnect();
+  window.__latencyObserver = new MutationObserver(read);
+  window.__latencyObserver.observe(document.body, {subtree: true, childList: true, attributes: true,
+                                                   attributeFilter: ['data-step', 'data-wall']});
+  read();
+  // frame intervals: viser applies its messages and the 3D view redraws once per animation frame
+  window.__frames = [];
+  let last = performance.now();
+  const tick = (now) => { window.__frames.push(now - last); last = now;
+                          if (window.__frames.length < 100000) requestAnimationFrame(tick); };
+  requestAnimationFrame(tick);
+  return true;
+}"""
+
+
+def free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind((LOOPBACK, 0))
+        return s.getsockname()[1]
+
+
+def percentile(values: list[float], q: float) -> float:
+    """Linear-interpolated percentile (q in 0…100) of a non-empty list."""
+    xs = sorted(values)
+    if len(xs) == 1:
+        return xs[0]
+    k = (len(xs) - 1) * q / 100.0
+    lo = int(k)
+    hi = min(lo + 1, len(xs) - 1)
+    return xs[lo] + (xs[hi] - xs[lo]) * (k - lo)
+
+
+def cpu_seconds(pid: int) -> float:
+    """utime + stime of a process (all its threads), in seconds."""
+    with open(f"/proc/{pid}/stat") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+class Proc:
+    """A subprocess with its output in a temp file; stopped with SIGINT, then SIGKILL."""
+
+    def __init__(self, name: str, args: list[str]):
+        fd, self.log_path = tempfile.mkstemp(prefix=f"bench-{name}-", suffix=".log")
+        self.name = name
+        self.proc = subprocess.Popen(args, cwd=REPO, stdout=fd, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+        os.close(fd)
+
+    def log(self) -> str:
+        with contextlib.suppress(OSError):
+            return Path(self.log_path).read_text(errors="replace")
+        return ""
+
+    def check(self) -> None:
+        if self.proc.poll() is not None:
+            raise RuntimeError(f"{self.name} exited with {self.proc.returncode}:\n{self.log()}")
+
+    def stop(self, grace: float = 5.0) -> None:
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(grace)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait(5)
+        with contextlib.suppress(OSError):
+            os.unlink(self.log_path)
+
+
+def _wait(predicate, timeout: float, what: str, procs=(), interval: float = 0.1):
+    deadline = time.monotonic() + timeout
+    while True:
+        for p in procs:
+            p.check()
+        with contextlib.suppress(Exception):
+            value = predicate()
+            if value:
+                return value
+        if time.monotonic() > deadline:
+            raise RuntimeError(f"{what} not reached within {timeout} s")
+        time.sleep(interval)
+
+
+def _http_ok(url: str) -> bool:
+    try:
+        with urllib.request.urlopen(url, timeout=1.0) as r:
+            return r.status == 200
+    except OSError:
+        return False
+
+
+class StateSampler:
+    """Every state message core publishes, with its arrival time (the callback only stores)."""
+
+    def __init__(self, client):
+        self.samples: list[tuple[float, bytes]] = []
+        client.subscribe_state(lambda raw: self.samples.append((time.monotonic(), raw)))
+
+    def between(self, t0: float, t1: float) -> dict:
+        import msgspec
+
+        msgs = [msgspec.json.decode(raw) for t, raw in list(self.samples) if t0 <= t <= t1]
+        if not msgs:
+            return {"samples": 0}
+        err = [m["loop"]["period_error_ms"] for m in msgs]
+        step = [m["loop"]["step_time_ms"] for m in msgs]
+        steps = [m["step"] for m in msgs]
+        return {
+            "samples": len(msgs),
+            "period_error_ms": {"mean": round(statistics.fmean(err), 3), "p99": round(percentile(err, 99), 3),
+                                "max": round(max(err), 3)},
+            "step_time_ms": {"mean": round(statistics.fmean(step), 3), "p99": round(percentile(step, 99), 3),
+                             "max": round(max(step), 3)},
+            "overruns": msgs[-1]["loop"]["overruns"] - msgs[0]["loop"]["overruns"],
+            # steps core ran that never reached us (a gap in the step numbers); missed deadlines do
+            # not show here: core skips them without counting a step
+            "messages_lost": (steps[-1] - steps[0] + 1) - len(set(steps)),
+            "rate_hz": msgs[-1]["loop"]["rate_hz"],
+        }
+
+
+class Browsers:
+    def __init__(self, url: str):
+        from playwright.sync_api import sync_playwright
+
+        self.url = url
+        self._pw = sync_playwright().start()
+        self.pages: list = []
+        self._contexts: list = []
+        self._dirs: list[str] = []
+
+    def open(self) -> None:
+        d = tempfile.mkdtemp(prefix="bench-chromium-")
+        self._dirs.append(d)
+        ctx = self._pw.chromium.launch_persistent_context(d, executable_path=CHROMIUM, args=CHROMIUM_FLAGS,
+                                                          headless=True, viewport=VIEWPORT)
+        self._contexts.append(ctx)
+        ctx.set_default_timeout(60_000)
+        page = ctx.pages[0] if ctx.pages else ctx.new_page()
+        page.goto(self.url, timeout=90_000)
+        bar = page.get_by_test_id("status-bar")
+        bar.wait_for(timeout=90_000)
+        _wait(lambda: bar.get_attribute("data-link") == "OK", 30.0, "LINK OK in the browser")
+        clock = page.get_by_test_id("telemetry-clock")
+        _wait(lambda: clock.get_attribute("data-step") is not None, 30.0, "telemetry in the browser")
+        self.pages.append(page)
+
+    def start_probes(self) -> None:
+        for page in self.pages:
+            page.evaluate(LATENCY_PROBE)
+
+    def settle(self, timeout: float = 30.0, below_ms: float = 250.0) -> float | None:
+        """After attaching, a browser first works through its backlog (scene, mesh, every widget):
+        wait until every page shows telemetry less than ``below_ms`` old (median of its last 20
+        updates), at most ``timeout`` s. Returns how long that took, None if it never got there."""
+        t0 = time.monotonic()
+        self.start_probes()
+        while time.monotonic() - t0 < timeout:
+            time.sleep(1.0)
+            recent = [xs[-20:] for xs in self.latencies_ms()]
+            if all(xs and statistics.median(xs) < below_ms for xs in recent):
+                return round(time.monotonic() - t0, 1)
+            self.start_probes()
+        return None
+
+    def latencies_ms(self) -> list[list[float]]:
+        return [[x * 1e3 for x in page.evaluate("window.__latency")] for page in self.pages]
+
+    def frame_intervals_ms(self) -> list[float]:
+        return [x for page in self.pages for x in page.evaluate("window.__frames || []")]
+
+    def close(self) -> None:
+        for ctx in self._contexts:
+            with contextlib.suppress(Exception):
+                ctx.close()
+        with contextlib.suppress(Exception):
+            self._pw.stop()
+        for d in self._dirs:
+            shutil.rmtree(d, ignore_errors=True)
+
+
+def _latency_stats(per_page: list[list[float]], frames: list[float]) -> dict:
+    pooled = [x for xs in per_page for x in xs]
+    if not pooled:
+        return {"p50": None, "p95": None, "samples": 0}
+    return {"p50": round(percentile(pooled, 50), 1), "p95": round(percentile(pooled, 95), 1),
+            "max": round(max(pooled), 1), "samples": len(pooled),
+            "per_browser_p95": [round(percentile(xs, 95), 1) if xs else None for xs in per_page],
+            "frame_interval_ms": ({"p50": round(percentile(frames, 50), 1), "p95": round(percentile(frames, 95), 1)}
+                                  if frames else None)}
+
+
+def _measure(seconds: float, hmi_pid: int, browsers: Browsers | None):
+    """Sample for ``seconds``: (t0, t1, HMI CPU %, latency stats or None, 1-min load average)."""
+    if browsers is not None:
+        browsers.start_probes()
+    c0, t0 = cpu_seconds(hmi_pid), time.monotonic()
+    time.sleep(seconds)
+    c1, t1 = cpu_seconds(hmi_pid), time.monotonic()
+    latency = _latency_stats(browsers.latencies_ms(), browsers.frame_intervals_ms()) if browsers is not None else None
+    return t0, t1, round((c1 - c0) / (t1 - t0) * 100.0, 1), latency, round(os.getloadavg()[0], 2)
+
+
+def run(seconds: float = 20.0, vehicle: str = "minerva-thesis", log=print, browser_nice: int = 10) -> dict:
+    import zenoh
+
+    from core.client import Client
+
+    if not os.access(CHROMIUM, os.X_OK):
+        raise RuntimeError(f"{CHROMIUM} is not installed (apt-get install chromium)")
+    vid = f"bench{os.getpid()}"
+    core_port, hmi_port = free_port(), free_port()
+    endpoint = f"tcp/{LOOPBACK}:{core_port}"
+    url = f"http://{LOOPBACK}:{hmi_port}/?fixedDpr=0.5"
+    procs: list[Proc] = []
+    client = None
+    browsers = None
+    try:
+        core = Proc("core", [sys.executable, "-m", "core.cli", "core", "--endpoint", endpoint, "--id", vid,
+                             "--vehicle", vehicle])
+        procs.append(core)
+
+        def open_client():
+            nonlocal client
+            if client is None:
+                try:
+                    client = Client(endpoint, vid, timeout=1.0).open()
+                except zenoh.ZError:
+                    return False
+            return client.core_alive(timeout=0.5) and client.state(timeout=0.5)
+
+        _wait(open_client, 60.0, "core ready", [core])
+        sampler = StateSampler(client)
+        hmi = Proc("hmi", [sys.executable, "-m", "core.cli", "hmi", "--core", endpoint, "--id", vid,
+                           "--host", LOOPBACK, "--port", str(hmi_port)])
+        procs.append(hmi)
+        _wait(lambda: _http_ok(url), 60.0, "HMI serving", [core, hmi])
+        time.sleep(2.0)                # let the HMI settle (link open, first parameters fetched)
+        log(f"core {endpoint} and HMI {url} up; {seconds:g} s per phase")
+
+        result: dict = {"latency_ms": {}, "hmi_cpu_percent": {}, "core_period_error_ms": {},
+                        "core_step_time_ms": {}, "core_loop": {}, "load_average_1min": {}, "seconds": seconds,
+                        "browser_nice": browser_nice, "cpus": os.cpu_count()}
+
+        t0, t1, cpu, _, load = _measure(seconds, hmi.proc.pid, None)
+        core0 = sampler.between(t0, t1)
+        result["hmi_cpu_percent"]["0"] = cpu
+        result["load_average_1min"]["0"] = load
+        log(f"0 browsers: HMI {cpu:.1f} % CPU, core period error {core0.get('period_error_ms')}")
+
+        if browser_nice:
+            # Playwright's driver and the browsers inherit this process's niceness (core and the
+            # HMI were started before and keep theirs): as if the browsers ran on other computers
+            os.nice(browser_nice)
+        browsers = Browsers(url)
+        browsers.open()
+        result["catch_up_s"] = {"1": browsers.settle()}
+        log(f"1 browser attached (caught up after {result['catch_up_s']['1']} s; None: not within 30 s)")
+        _, _, cpu, lat, load = _measure(seconds, hmi.proc.pid, browsers)
+        result["latency_ms"]["1"], result["hmi_cpu_percent"]["1"] = lat, cpu
+        result["load_average_1min"]["1"] = load
+        log(f"1 browser: latency {lat}, HMI {cpu:.1f} % CPU")
+
+        browsers.open()
+        browsers.open()
+        result["catch_up_s"]["3"] = browsers.settle()
+        log(f"3 browsers attached (caught up after {result['catch_up_s']['3']} s; None: not within 30 s)")
+        t0, t1, cpu, lat, load = _measure(seconds, hmi.proc.pid, browsers)
+        core3 = sampler.between(t0, t1)
+        result["latency_ms"]["3"], result["hmi_cpu_percent"]["3"] = lat, cpu
+        result["load_average_1min"]["3"] = load
+        log(f"3 browsers: latency {lat}, HMI {cpu:.1f} % CPU, core period error {core3.get('period_error_ms')}")
+
+        for key, stats in (("0", core0), ("3", core3)):
+            result["core_period_error_ms"][key] = stats.get("period_error_ms")
+            result["core_step_time_ms"][key] = stats.get("step_time_ms")
+            result["core_loop"][key] = {k: stats.get(k) for k in ("samples", "overruns", "messages_lost", "rate_hz")}
+        for p in procs:
+            p.check()
+        return result
+    finally:
+        if browsers is not None:
+            browsers.close()
+        if client is not None:
+            with contextlib.suppress(Exception):
+                client.close()
+        for p in reversed(procs):
+            p.stop()
+
+
+def format_table(r: dict) -> str:
+    def lat(key, field):
+        v = (r["latency_ms"].get(key) or {}).get(field)
+        return "—" if v is None else f"{v:.1f}"
+
+    def lat_f(key, field):
+        v = ((r["latency_ms"].get(key) or {}).get("frame_interval_ms") or {}).get(field)
+        return "—" if v is None else f"{v:.1f}"
+
+    def core(key, field, which="core_period_error_ms"):
+        v = (r[which].get(key) or {}).get(field)
+        return "—" if v is None else f"{v:.3f}"
+
+    rows = [
+        ("browsers attached", "0", "1", "3"),
+        ("telemetry → browser p50 [ms]", "—", lat("1", "p50"), lat("3", "p50")),
+        ("telemetry → browser p95 [ms]", "—", lat("1", "p95"), lat("3", "p95")),
+        ("telemetry → browser max [ms]", "—", lat("1", "max"), lat("3", "max")),
+        ("browser frame interval p50 [ms]", "—", lat_f("1", "p50"), lat_f("3", "p50")),
+        ("latency samples", "—", str((r["latency_ms"].get("1") or {}).get("samples", "—")),
+         str((r["latency_ms"].get("3") or {}).get("samples", "—"))),
+        ("HMI server CPU [% of one core]", *(f"{r['hmi_cpu_percent'].get(k, float('nan')):.1f}" for k in "013")),
+        ("core period error mean [ms]", core("0", "mean"), "—", core("3", "mean")),
+        ("core period error p99 [ms]", core("0", "p99"), "—", core("3", "p99")),
+        ("core period error max [ms]", core("0", "max"), "—", core("3", "max")),
+        ("core step time mean [ms]", core("0", "mean", "core_step_time_ms"), "—", core("3", "mean", "core_step_time_ms")),
+        ("core step time p99 [ms]", core("0", "p99", "core_step_time_ms"), "—", core("3", "p99", "core_step_time_ms")),
+        ("core overruns in the phase", str(r["core_loop"]["0"]["overruns"]), "—", str(r["core_loop"]["3"]["overruns"])),
+        ("catch-up after attaching [s]", "—", *(("> 30" if r.get("catch_up_s", {}).get(k) is None
+                                                  else f"{r['catch_up_s'][k]:.1f}") for k in "13")),
+        ("machine load average (1 min)", *(f"{r['load_average_1min'].get(k, float('nan')):.2f}" for k in "013")),
+    ]
+    width = max(len(row[0]) for row in rows)
+    lines = [f"HMI benchmark: {r['seconds']:g} s per phase, headless chromium (software WebGL, nice "
+             f"{r['browser_nice']}) on {r['cpus']} CPUs, target p95 < 100 ms"]
+    for i, row in enumerate(rows):
+        lines.append(f"  {row[0]:<{width}}  {row[1]:>9}  {row[2]:>9}  {row[3]:>9}")
+        if i == 0:
+            lines.append("  " + "-" * (width + 33))
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="rov bench hmi", description=__doc__.splitlines()[0])
+    ap.add_argument("--json", action="store_true", help="print the figures as JSON")
+    ap.add_argument("--seconds", type=float, default=20.0, help="length of each measuring phase (default 20)")
+    ap.add_argument("--vehicle", default="minerva-thesis")
+    ap.add_argument("--browser-nice", type=int, default=10,
+                    help="niceness of the browsers (default 10: they yield the CPU to core and the HMI, as "
+                         "they would on the operators' own computers; 0: equal priority, the worst case)")
+    args = ap.parse_args(argv)
+    try:
+        import playwright.sync_api  # noqa: F401
+    except ImportError:
+        print("rov bench hmi needs Playwright: pip install -e '.[test]' (and Debian's chromium)", file=sys.stderr)
+        return 2
+    log = lambda *a: print(*a, file=sys.stderr, flush=True)      # progress; the figures go to stdout
+    result = run(args.seconds, args.vehicle, log=log, browser_nice=args.browser_nice)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(format_table(result))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

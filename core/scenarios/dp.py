@@ -38,6 +38,10 @@ def _reference_limits(a: dict, lim) -> dict:
     }
 
 
+def _round(x: float | None, digits: int = 2) -> float | None:
+    return None if x is None else round(x, digits)
+
+
 def _start(h: Harness) -> None:
     h.command("arm")
     h.command("mode", {"mode": "dp"})
@@ -58,9 +62,9 @@ def dp_step() -> dict:
     direction = np.sign(target - start)
     overshoot = {d: round(float(max(0.0, (err[:, i] * direction[i]).max())), 4) for i, d in enumerate(DOFS)}
     tol = (POS_TOL, POS_TOL, POS_TOL, HEADING_TOL_DEG)
-    settle = {d: settle_time(t, err[:, i], tol[i]) for i, d in enumerate(DOFS)}
+    settle = {d: _round(settle_time(t, err[:, i], tol[i])) for i, d in enumerate(DOFS)}
     horiz = np.hypot(err[:, 0], err[:, 1])
-    settle_pos = settle_time(t, horiz, POS_TOL)
+    settle_pos = _round(settle_time(t, horiz, POS_TOL))
     final = {d: round(float(err[-1, i]), 4) for i, d in enumerate(DOFS)}
     limits = _reference_limits(a, h.core.ctx.limits)
     rpm = np.abs(a["rpm_cmd"]).max(axis=0)

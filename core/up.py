@@ -16,6 +16,21 @@ RESTART_PAUSE_S = 1.0
 MAX_RESTARTS_PER_MIN = 5
 
 
+def stop_process(proc: subprocess.Popen | None, grace: float = 5.0) -> int | None:
+    """SIGINT (a clean shutdown: Zenoh sessions closed, token withdrawn), then SIGKILL after ``grace``
+    seconds. Returns the exit code; does nothing to a process that has already ended."""
+    if proc is None:
+        return None
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(grace)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(5)
+    return proc.returncode
+
+
 class Child:
     def __init__(self, name: str, argv: list[str]):
         self.name, self.argv = name, argv
@@ -26,14 +41,7 @@ class Child:
         self.proc = subprocess.Popen([sys.executable, "-m", "core.cli", *self.argv])
 
     def stop(self, timeout: float = 5.0) -> None:
-        if self.proc is None or self.proc.poll() is not None:
-            return
-        self.proc.send_signal(signal.SIGINT)
-        try:
-            self.proc.wait(timeout)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            self.proc.wait()
+        stop_process(self.proc, timeout)
 
 
 def up(args) -> int:

@@ -27,7 +27,6 @@ import contextlib
 import json
 import os
 import shutil
-import signal
 import socket
 import statistics
 import subprocess
@@ -36,6 +35,8 @@ import tempfile
 import time
 import urllib.request
 from pathlib import Path
+
+from core.up import stop_process
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
@@ -115,13 +116,7 @@ class Proc:
             raise RuntimeError(f"{self.name} exited with {self.proc.returncode}:\n{self.log()}")
 
     def stop(self, grace: float = 5.0) -> None:
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
-            try:
-                self.proc.wait(grace)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait(5)
+        stop_process(self.proc, grace)
         with contextlib.suppress(OSError):
             os.unlink(self.log_path)
 

@@ -135,7 +135,8 @@ def _wait(predicate, timeout: float, what: str, procs=(), interval: float = 0.1)
         time.sleep(interval)
 
 
-def _http_ok(url: str) -> bool:
+def http_ok(url: str) -> bool:
+    """The URL answers 200 (the HMI is serving)."""
     try:
         with urllib.request.urlopen(url, timeout=1.0) as r:
             return r.status == 200
@@ -288,7 +289,7 @@ def run(seconds: float = 20.0, vehicle: str = "minerva-thesis", log=print, brows
         hmi = Proc("hmi", [sys.executable, "-m", "core.cli", "hmi", "--core", endpoint, "--id", vid,
                            "--host", LOOPBACK, "--port", str(hmi_port)])
         procs.append(hmi)
-        _wait(lambda: _http_ok(url), 60.0, "HMI serving", [core, hmi])
+        _wait(lambda: http_ok(url), 60.0, "HMI serving", [core, hmi])
         time.sleep(2.0)                # let the HMI settle (link open, first parameters fetched)
         log(f"core {endpoint} and HMI {url} up; {seconds:g} s per phase")
 

@@ -329,3 +329,14 @@ def client_factory() -> Iterator[Callable[..., Any]]:
 def client(core, client_factory):
     """An opened Client of the ``core`` fixture's core."""
     return client_factory(core)
+
+
+def reject(fn, field, reason_part):
+    """Call ``fn``; it must raise ValidationError naming ``field`` with ``reason_part`` in the reason."""
+    from core.errors import ValidationError
+
+    with pytest.raises(ValidationError) as e:
+        fn()
+    assert e.value.field == field, e.value
+    assert reason_part in e.value.reason, e.value
+    return e.value

@@ -24,7 +24,6 @@ import subprocess
 import sys
 import tempfile
 import time
-import urllib.request
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterator
@@ -32,6 +31,7 @@ from typing import Any, Callable, Iterator
 import pytest
 
 from core.up import stop_process
+from hmi.bench import http_ok
 
 REPO = Path(__file__).resolve().parents[2]
 CHROMIUM = "/usr/bin/chromium"
@@ -122,14 +122,6 @@ class HmiProcess:
         return stop_process(self.proc, grace)
 
 
-def _http_ok(url: str) -> bool:
-    try:
-        with urllib.request.urlopen(url, timeout=1.0) as r:
-            return r.status == 200
-    except OSError:
-        return False
-
-
 @contextlib.contextmanager
 def start_hmi(endpoint: str, vehicle_id: str, port: int | None = None,
               startup_timeout: float = 60.0) -> Iterator[HmiProcess]:
@@ -144,7 +136,7 @@ def start_hmi(endpoint: str, vehicle_id: str, port: int | None = None,
     hp = HmiProcess(port, proc, Path(log_name))
     try:
         deadline = time.monotonic() + startup_timeout
-        while not _http_ok(hp.url):
+        while not http_ok(hp.url):
             if proc.poll() is not None:
                 raise RuntimeError(f"hmi exited with {proc.returncode}:\n{hp.log()}")
             if time.monotonic() > deadline:

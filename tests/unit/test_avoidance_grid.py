@@ -8,14 +8,7 @@ import pytest
 
 from core.avoidance.grid import MAX_CELLS_PER_SIDE, CertaintyGrid
 from core.errors import ValidationError
-
-
-def reject(fn, field, reason_part):
-    with pytest.raises(ValidationError) as e:
-        fn()
-    assert e.value.field == field, e.value
-    assert reason_part in e.value.reason, e.value
-    return e.value
+from conftest import reject
 
 
 def test_rows_are_north_and_columns_east():

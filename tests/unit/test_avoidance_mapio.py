@@ -3,21 +3,12 @@
 import json
 
 import numpy as np
-import pytest
 from PIL import Image
 
 from core.avoidance.grid import CertaintyGrid
 from core.avoidance.mapio import (grey_to_certainty, load_json, load_map, load_npy, load_png, save_json,
                                   save_npy, save_png)
-from core.errors import ValidationError
-
-
-def reject(fn, field, reason_part):
-    with pytest.raises(ValidationError) as e:
-        fn()
-    assert e.value.field == field, e.value
-    assert reason_part in e.value.reason, e.value
-    return e.value
+from conftest import reject
 
 
 def test_grey_levels_map_to_certainty():

@@ -1,4 +1,4 @@
-"""HMI benchmark (``rov bench hmi [--browsers 3] [--duration 20] [--layout pilot] [--json]``):
+"""HMI benchmark (``rov bench hmi [--browsers 3] [--duration 20] [--layout pilot] [--motion still|dp] [--json]``):
 telemetry-to-browser latency, the HMI server's CPU share, and core's loop timing with browsers attached.
 Needs the test extra (Playwright: ``pip install -e '.[test]'``) and Debian's ``/usr/bin/chromium``.
 
@@ -53,6 +53,7 @@ REPO = Path(__file__).resolve().parent.parent
 # Installed in the page: one latency sample per new telemetry step shown.
 LATENCY_PROBE = """() => {
   window.__latency = [];
+  window.__latencySplit = [];      // [core → HMI, HMI → page] of each sample
   let lastStep = null;
   const read = () => {
     const el = document.querySelector('[data-testid=telemetry-clock]');
@@ -61,12 +62,15 @@ LATENCY_PROBE = """() => {
     if (step === null || step === lastStep) return;
     lastStep = step;
     const wall = parseFloat(el.getAttribute('data-wall'));
-    if (wall > 0) window.__latency.push(Date.now() / 1000 - wall);
+    const sent = parseFloat(el.getAttribute('data-sent'));
+    const now = Date.now() / 1000;
+    if (wall > 0) window.__latency.push(now - wall);
+    if (wall > 0 && sent > 0) window.__latencySplit.push([sent - wall, now - sent]);
   };
   if (window.__latencyObserver) window.__latencyObserver.disconnect();
   window.__latencyObserver = new MutationObserver(read);
   window.__latencyObserver.observe(document.body, {subtree: true, childList: true, attributes: true,
-                                                   attributeFilter: ['data-step', 'data-wall']});
+                                                   attributeFilter: ['data-step', 'data-wall', 'data-sent']});
   read();
   // frame intervals: viser applies its messages and the 3D view redraws once per animation frame
   window.__frames = [];
@@ -186,6 +190,45 @@ class StateSampler:
         }
 
 
+# ``--motion dp``: the vehicle flies DP transits around a 4 m box at 5–7 m depth, a new set-point every
+# MOTION_PERIOD_S (given while it is still moving), so the pages draw a moving vehicle as in a dive
+MOTION_SETPOINTS = ({"north": 4.0, "east": 0.0, "down": 5.0, "heading_deg": 0.0},
+                    {"north": 4.0, "east": 4.0, "down": 7.0, "heading_deg": 90.0},
+                    {"north": 0.0, "east": 4.0, "down": 5.0, "heading_deg": 180.0},
+                    {"north": 0.0, "east": 0.0, "down": 6.0, "heading_deg": -90.0})
+MOTION_PERIOD_S = 8.0
+
+
+class Motion:
+    """Flies the vehicle through :data:`MOTION_SETPOINTS` from a thread, as a script client holding control."""
+
+    def __init__(self, client):
+        import threading
+
+        self.client = client
+        self._stop = threading.Event()
+        for name, payload in (("control", {"action": "take", "name": "bench"}), ("arm", {}),
+                              ("mode", {"mode": "dp"})):
+            reply = client.command(name, payload)
+            if not reply.get("ok"):
+                raise RuntimeError(f"--motion dp: core refused {name}: {reply.get('reason')}")
+        client.keep_alive()
+        self._thread = threading.Thread(target=self._run, name="bench-motion", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        k = 0
+        while not self._stop.is_set():
+            with contextlib.suppress(Exception):            # a slow reply: the next set-point comes anyway
+                self.client.command("setpoint", MOTION_SETPOINTS[k % len(MOTION_SETPOINTS)])
+            k += 1
+            self._stop.wait(MOTION_PERIOD_S)
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=5.0)
+
+
 class Browsers:
     def __init__(self, url: str, layout: str = "pilot"):
         from playwright.sync_api import sync_playwright
@@ -196,6 +239,7 @@ class Browsers:
         self.pages: list = []
         self._contexts: list = []
         self._dirs: list[str] = []
+        self.websocket_counts: list[list[float]] = []
 
     def open(self) -> None:
         d = tempfile.mkdtemp(prefix="bench-chromium-")
@@ -208,6 +252,16 @@ class Browsers:
         ctx.add_init_script('try { localStorage.setItem("viser-user:rov.hmi.operator", "bench %d"); } catch (e) {}'
                             % len(self._contexts))
         page = ctx.pages[0] if ctx.pages else ctx.new_page()
+        # what the HMI server sends this page over viser's websocket (frames, bytes): the page's work follows
+        # it — every scene or widget update is a re-render —, whatever the machine's load
+        counts = [0.0, 0.0]
+        self.websocket_counts.append(counts)
+
+        def on_frame(payload, counts=counts):
+            counts[0] += 1.0
+            counts[1] += len(payload)
+
+        page.on("websocket", lambda ws: ws.on("framereceived", on_frame))
         page.goto(self.url, timeout=90_000)
         bar = page.get_by_test_id("status-bar")
         bar.wait_for(timeout=90_000)
@@ -239,6 +293,17 @@ class Browsers:
     def latencies_ms(self) -> list[list[float]]:
         return [[x * 1e3 for x in page.evaluate("window.__latency")] for page in self.pages]
 
+    def latency_split_ms(self) -> tuple[list[float], list[float]]:
+        """Every sample's two parts, pooled over the pages: (core → HMI, HMI → page)."""
+        pairs = [pair for page in self.pages for pair in page.evaluate("window.__latencySplit || []")]
+        return [a * 1e3 for a, _ in pairs], [b * 1e3 for _, b in pairs]
+
+    def websocket_totals(self) -> list[tuple[float, float]]:
+        """(frames, bytes) each page has received over its websocket so far."""
+        for page in self.pages:
+            page.evaluate("1")            # Playwright hands its queued websocket events to on_frame here
+        return [(c[0], c[1]) for c in self.websocket_counts[:len(self.pages)]]
+
     def frame_intervals_ms(self) -> list[float]:
         return [x for page in self.pages for x in page.evaluate("window.__frames || []")]
 
@@ -263,11 +328,14 @@ def choose_layout(page, layout: str) -> None:
           f"the {layout} layout in the browser")
 
 
-def _latency_stats(per_page: list[list[float]], frames: list[float]) -> dict:
+def _latency_stats(per_page: list[list[float]], frames: list[float],
+                   split: tuple[list[float], list[float]] = ([], [])) -> dict:
     pooled = [x for xs in per_page for x in xs]
     if not pooled:
         return {"p50": None, "p95": None, "samples": 0}
-    return {"p50": round(percentile(pooled, 50), 1), "p95": round(percentile(pooled, 95), 1),
+    parts = {name: {"p50": round(percentile(xs, 50), 1), "p95": round(percentile(xs, 95), 1)}
+             for name, xs in zip(("core_to_hmi", "hmi_to_page"), split) if xs}
+    return {"p50": round(percentile(pooled, 50), 1), "p95": round(percentile(pooled, 95), 1), **parts,
             "max": round(max(pooled), 1), "samples": len(pooled),
             "per_browser_p95": [round(percentile(xs, 95), 1) if xs else None for xs in per_page],
             "frame_interval_ms": ({"p50": round(percentile(frames, 50), 1), "p95": round(percentile(frames, 95), 1)}
@@ -276,17 +344,25 @@ def _latency_stats(per_page: list[list[float]], frames: list[float]) -> dict:
 
 def _measure(seconds: float, hmi_pid: int, browsers: Browsers | None):
     """Sample for ``seconds``: (t0, t1, HMI CPU %, latency stats or None, 1-min load average)."""
+    ws0: list[tuple[float, float]] = []
     if browsers is not None:
         browsers.start_probes()
+        ws0 = browsers.websocket_totals()
     c0, t0 = cpu_seconds(hmi_pid), time.monotonic()
     time.sleep(seconds)
     c1, t1 = cpu_seconds(hmi_pid), time.monotonic()
-    latency = _latency_stats(browsers.latencies_ms(), browsers.frame_intervals_ms()) if browsers is not None else None
+    latency = None
+    if browsers is not None:
+        latency = _latency_stats(browsers.latencies_ms(), browsers.frame_intervals_ms(), browsers.latency_split_ms())
+        ws1 = browsers.websocket_totals()
+        per_page = [((f1 - f0) / (t1 - t0), (b1 - b0) / (t1 - t0) / 1e3) for (f0, b0), (f1, b1) in zip(ws0, ws1)]
+        latency["websocket_per_page"] = {"frames_per_s": round(statistics.fmean(f for f, _ in per_page), 1),
+                                         "kb_per_s": round(statistics.fmean(b for _, b in per_page), 1)}
     return t0, t1, round((c1 - c0) / (t1 - t0) * 100.0, 1), latency, round(os.getloadavg()[0], 2)
 
 
 def run(duration: float = 20.0, vehicle: str = "minerva-thesis", log=print, browser_nice: int = 10,
-        browsers_n: int = 3, baseline: float = 20.0, layout: str = "pilot") -> dict:
+        browsers_n: int = 3, baseline: float = 20.0, layout: str = "pilot", motion: str = "still") -> dict:
     import zenoh
 
     from core.client import Client
@@ -300,6 +376,7 @@ def run(duration: float = 20.0, vehicle: str = "minerva-thesis", log=print, brow
     procs: list[Proc] = []
     client = None
     browsers = None
+    mover = None
     try:
         core = Proc("core", [sys.executable, "-m", "core.cli", "core", "--endpoint", endpoint, "--id", vid,
                              "--vehicle", vehicle])
@@ -316,6 +393,8 @@ def run(duration: float = 20.0, vehicle: str = "minerva-thesis", log=print, brow
 
         _wait(open_client, 60.0, "core ready", [core])
         sampler = StateSampler(client)
+        if motion == "dp":
+            mover = Motion(client)
         hmi = Proc("hmi", [sys.executable, "-m", "core.cli", "hmi", "--endpoint", endpoint, "--id", vid,
                            "--host", LOOPBACK, "--port", str(hmi_port)])          # the vehicle: core's
         procs.append(hmi)
@@ -328,7 +407,7 @@ def run(duration: float = 20.0, vehicle: str = "minerva-thesis", log=print, brow
         result: dict = {"latency_ms": {}, "hmi_cpu_percent": {}, "core_period_error_ms": {},
                         "core_step_time_ms": {}, "core_loop": {}, "load_average_1min": {}, "seconds": duration,
                         "baseline_seconds": baseline, "browsers": browsers_n, "layout": layout,
-                        "browser_nice": browser_nice, "cpus": os.cpu_count()}
+                        "browser_nice": browser_nice, "cpus": os.cpu_count(), "motion": motion}
 
         t0, t1, cpu, _, load = _measure(baseline, hmi.proc.pid, None)
         core0 = sampler.between(t0, t1)
@@ -368,6 +447,8 @@ def run(duration: float = 20.0, vehicle: str = "minerva-thesis", log=print, brow
             p.check()
         return result
     finally:
+        if mover is not None:
+            mover.stop()
         if browsers is not None:
             browsers.close()
         if client is not None:
@@ -404,6 +485,14 @@ def format_table(r: dict) -> str:
         v = ((r["latency_ms"].get(key) or {}).get("frame_interval_ms") or {}).get(field)
         return "—" if v is None else f"{v:.1f}"
 
+    def part(key, name):
+        v = (r["latency_ms"].get(key) or {}).get(name)
+        return "—" if not v else f"{v['p50']:.0f} / {v['p95']:.0f}"
+
+    def ws(key, field):
+        v = ((r["latency_ms"].get(key) or {}).get("websocket_per_page") or {}).get(field)
+        return "—" if v is None else f"{v:.1f}"
+
     def core(key, field, which="core_period_error_ms"):
         v = (r[which].get(key) or {}).get(field)
         return "—" if v is None else f"{v:.3f}"
@@ -416,7 +505,11 @@ def format_table(r: dict) -> str:
         ("telemetry → browser p50 [ms]", "—", lat("1", "p50"), lat(n, "p50")),
         ("telemetry → browser p95 [ms]", "—", lat("1", "p95"), lat(n, "p95")),
         ("telemetry → browser max [ms]", "—", lat("1", "max"), lat(n, "max")),
+        ("  of which core → HMI p50 / p95 [ms]", "—", part("1", "core_to_hmi"), part(n, "core_to_hmi")),
+        ("  of which HMI → page p50 / p95 [ms]", "—", part("1", "hmi_to_page"), part(n, "hmi_to_page")),
         ("browser frame interval p50 [ms]", "—", lat_f("1", "p50"), lat_f(n, "p50")),
+        ("websocket to each page [frames/s]", "—", ws("1", "frames_per_s"), ws(n, "frames_per_s")),
+        ("websocket to each page [kB/s]", "—", ws("1", "kb_per_s"), ws(n, "kb_per_s")),
         ("latency samples", "—", str((r["latency_ms"].get("1") or {}).get("samples", "—")),
          str((r["latency_ms"].get(n) or {}).get("samples", "—"))),
         ("HMI server CPU [% of one core]", *(f"{r['hmi_cpu_percent'].get(k, float('nan')):.1f}" for k in keys)),
@@ -431,7 +524,8 @@ def format_table(r: dict) -> str:
         ("machine load average (1 min)", *(f"{r['load_average_1min'].get(k, float('nan')):.2f}" for k in keys)),
     ]
     width = max(len(row[0]) for row in rows)
-    lines = [f"HMI benchmark: {r['browsers']} browsers ({r['layout']} layout) for {r['seconds']:g} s, headless "
+    lines = [f"HMI benchmark: {r['browsers']} browsers ({r['layout']} layout, vehicle {r.get('motion', 'still')}) "
+             f"for {r['seconds']:g} s, headless "
              f"chromium (software WebGL, nice {r['browser_nice']}) on {r['cpus']} CPUs"]
     for i, row in enumerate(rows):
         lines.append(f"  {row[0]:<{width}}  {row[1]:>9}  {row[2]:>9}  {row[3]:>9}")
@@ -460,6 +554,9 @@ def main(argv=None) -> int:
     ap.add_argument("--browser-nice", type=int, default=10,
                     help="niceness of the browsers (default 10: they yield the CPU to core and the HMI, as "
                          "they would on the operators' own computers; 0: equal priority, the worst case)")
+    ap.add_argument("--motion", choices=("still", "dp"), default="still",
+                    help="the vehicle during the run: still (at the surface, disarmed; default) or dp (the bench "
+                         "takes control and flies DP transits around a 4 m box, a new set-point every 8 s)")
     args = ap.parse_args(argv)
     if args.browsers < 1 or args.duration <= 0 or (args.baseline is not None and args.baseline <= 0):
         print("rov bench hmi: --browsers must be at least 1, --duration and --baseline positive", file=sys.stderr)
@@ -476,7 +573,7 @@ def main(argv=None) -> int:
     log = lambda *a: print(*a, file=sys.stderr, flush=True)      # progress; the figures go to stdout
     baseline = args.baseline if args.baseline is not None else min(args.duration, 20.0)
     result = run(args.duration, args.vehicle, log=log, browser_nice=args.browser_nice, browsers_n=args.browsers,
-                 baseline=baseline, layout=args.layout)
+                 baseline=baseline, layout=args.layout, motion=args.motion)
     if args.json:
         print(json.dumps(result))
     else:

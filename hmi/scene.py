@@ -20,6 +20,21 @@ TRAIL_POINTS = 900
 JET_SCALE_M_PER_N = 0.01         # a 100 N thrust draws a 1 m jet
 
 
+# What the 3D view can show: 1 mm and 1 mrad (0.06°) are under a pixel at the views' distances. The pose is
+# rounded to them before it goes to the browsers, so a vehicle holding station — most of a dive — sends no
+# update where nothing visible moved (viser sends a pose only when it changed), and a browser without a GPU
+# does not redraw its scene 30 times a second for sub-millimetre jitter.
+SHOWN_POSITION_DECIMALS = 3
+SHOWN_ANGLE_DECIMALS = 3
+
+
+def shown_eta(eta) -> tuple[float, ...]:
+    """η as the 3D view shows it: positions to 1 mm, angles to 1 mrad."""
+    return (round(eta[0], SHOWN_POSITION_DECIMALS), round(eta[1], SHOWN_POSITION_DECIMALS),
+            round(eta[2], SHOWN_POSITION_DECIMALS), round(eta[3], SHOWN_ANGLE_DECIMALS),
+            round(eta[4], SHOWN_ANGLE_DECIMALS), round(eta[5], SHOWN_ANGLE_DECIMALS))
+
+
 def quat_wxyz(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
     """Unit quaternion of the ZYX Euler angles (Fossen 2.2.2), as viser wants it."""
     cr, sr = math.cos(roll / 2), math.sin(roll / 2)
@@ -88,7 +103,9 @@ class VehicleScene:
 
     # --- updates (HMI update thread) -------------------------------------------------------------
     def update_pose(self, s: dict) -> None:
-        eta, eta_d = s["eta"], s["eta_d"]
+        eta, eta_d = shown_eta(s["eta"]), s["eta_d"]
+        eta_d = (round(eta_d[0], SHOWN_POSITION_DECIMALS), round(eta_d[1], SHOWN_POSITION_DECIMALS),
+                 round(eta_d[2], SHOWN_POSITION_DECIMALS), round(eta_d[3], SHOWN_ANGLE_DECIMALS))
         self.body.position = (eta[0], eta[1], eta[2])
         self.body.wxyz = quat_wxyz(eta[3], eta[4], eta[5])
         self.ghost.position = (eta_d[0], eta_d[1], eta_d[2])
@@ -177,7 +194,7 @@ FOLLOW_MIN_MOVE = 0.02                # m: closer than this, the camera is left 
 
 def camera_preset(client: viser.ClientHandle, preset: str, eta) -> None:
     """Point this browser's camera: "free" (orbit, behind and above), "top" (north up), "chase"."""
-    n, e, d, psi = eta[0], eta[1], eta[2], eta[5]
+    n, e, d, psi = shown_eta(eta)[0:3] + (round(eta[5], SHOWN_ANGLE_DECIMALS),)
     cam = client.camera
     if preset == "top":
         cam.up_direction = (1.0, 0.0, 0.0)        # north at the top of the screen

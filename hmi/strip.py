@@ -13,6 +13,7 @@ browser's operator name and role, and Take control (a confirmation first; the ho
 from __future__ import annotations
 
 import html
+import time
 
 import viser
 
@@ -97,8 +98,11 @@ class SafetyStrip:
         if state is None:
             return
         age_ms = "—" if age is None else f"{age * 1e3:.0f} ms"
+        # data-wall: core's Unix time when it built the state; data-sent: the HMI's, when it sent the text (the
+        # HMI benchmark splits the telemetry's latency into core → HMI and HMI → page with them)
         self.clock.content = (f'<span data-testid="telemetry-clock" data-wall="{state["wall"]:.6f}" '
-                              f'data-step="{state["step"]}" style="font-family:monospace;font-size:11px;color:#607d8b;'
+                              f'data-sent="{time.time():.6f}" data-step="{state["step"]}" '
+                              f'style="font-family:monospace;font-size:11px;color:#607d8b;'
                               f'padding:0 10px">t {state["t"]:.1f} s · step {state["step"]} · age {age_ms}</span>')
 
     def _render(self, s: dict | None, link: str, age: float | None, holder: str | None, has_control: bool) -> str:

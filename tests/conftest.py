@@ -79,11 +79,24 @@ def pytest_unconfigure(config) -> None:
 
 
 def pytest_collection_modifyitems(config, items) -> None:
-    """Everything under tests/zenoh/ carries the ``zenoh`` marker (``-m 'not zenoh'`` skips it)."""
-    zenoh_dir = Path(__file__).resolve().parent / "zenoh"
+    """Everything under tests/zenoh/ carries the ``zenoh`` marker (``-m 'not zenoh'`` skips it).
+
+    Under pytest-xdist (``.ci/run``: ``-n 2 --dist loadgroup``) each module is one unit of work (an
+    ``xdist_group``), so its module-scoped fixtures (a core, a stack) start once, and all of tests/browser/ is
+    one unit: two pages of software WebGL at once would only share the same two cores, so the browser
+    modules run one after another in one worker while the other worker runs the rest, most of which waits
+    on real time (cores, links, recorders) rather than computing."""
+    here = Path(__file__).resolve().parent
+    zenoh_dir, browser_dir = here / "zenoh", here / "browser"
+    xdist = config.pluginmanager.hasplugin("xdist")
     for item in items:
-        if zenoh_dir in Path(item.path).resolve().parents:
+        path = Path(item.path).resolve()
+        if zenoh_dir in path.parents:
             item.add_marker(pytest.mark.zenoh)
+        if xdist:
+            group = ("browser" if browser_dir in path.parents else
+                     str(path.relative_to(here)) if here in path.parents else str(path))
+            item.add_marker(pytest.mark.xdist_group(group))
 
 
 # --- small helpers ------------------------------------------------------------------------------

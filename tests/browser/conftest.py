@@ -75,9 +75,17 @@ def settle_gui() -> None:
 
 
 def pytest_terminal_summary(terminalreporter) -> None:
-    if report:
+    # the figures travel on the tests' reports (user_properties), so they reach this summary from a
+    # pytest-xdist worker as well
+    merged: dict = {}
+    for reports in terminalreporter.stats.values():
+        for rep in reports:
+            for name, value in getattr(rep, "user_properties", ()):
+                if name == "hmi-report":
+                    merged.update(value)
+    if merged:
         terminalreporter.section("HMI browser tests")
-        for key, value in report.items():
+        for key, value in merged.items():
             terminalreporter.write_line(f"{key}: {value}")
 
 
@@ -87,9 +95,12 @@ _stacks: list["Stack"] = []
 
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_makereport(item, call):
-    """On a failure, a screenshot of every open browser (failed-<test>-<browser>.png)."""
+    """On a failure, a screenshot of every open browser (failed-<test>-<browser>.png); the figures of
+    :data:`report` so far on every test's report."""
     outcome = yield
     rep = outcome.get_result()
+    if call.when == "call" and report:
+        rep.user_properties.append(("hmi-report", dict(report)))
     if rep.failed and call.when == "call":
         for hp in list(_open_pages):
             with contextlib.suppress(Exception):
@@ -106,6 +117,19 @@ def pytest_collection_modifyitems(config, items) -> None:
     for item in items:
         if here in Path(str(item.fspath)).resolve().parents:
             item.add_marker(pytest.mark.browser)
+
+
+BROWSER_NICE = 10
+
+
+@pytest.fixture(scope="session", autouse=True)
+def browsers_yield_the_cpu() -> None:
+    """In a pytest-xdist worker the browser tests (and the core, HMI and chromium they start, which inherit
+    it) run at niceness 10: the other worker's tests hold real-time deadlines (a liveliness lease, a
+    link's timeout), the browser tests' waits are generous, so the CPU goes to the deadlines first."""
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        with contextlib.suppress(OSError):
+            os.nice(BROWSER_NICE)
 
 
 # --- the HMI process --------------------------------------------------------------------------------

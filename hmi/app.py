@@ -39,11 +39,13 @@ from hmi.vehicle_watch import VehicleWatch
 log = logging.getLogger("rov.hmi")
 FAST_HZ = 30.0
 # in fast ticks: graphs 2.5 Hz, status 3.75 Hz, trail and track ~2 Hz, instruments and the telemetry clock
-# 7.5 Hz; the 3D view: the pose and the chase camera at 30 Hz, the free camera's follow at 15 Hz. Every page
-# text changes on the same ticks (multiples of 4): a browser without a GPU composites its whole window after
-# each change, and changes spread over 16 ticks a second cost it ≈ twice 7.5 (at 30 Hz the clock's text alone
-# cost a page ≈ 15 % of a core).
-EVERY_GRAPHS, EVERY_STATUS, EVERY_SLOW, EVERY_FOLLOW, EVERY_INSTRUMENTS, EVERY_CLOCK = 12, 8, 16, 2, 4, 4
+# 7.5 Hz; the 3D view (the vehicle's pose, the chase camera, the free camera's follow) at 15 Hz. Every page
+# change falls on the same ticks (multiples of 2 and 4): a browser without a GPU redraws and composites its
+# whole window after each, and changes spread over more ticks a second cost it accordingly (at 30 Hz the
+# clock's text alone cost a page ≈ 15 % of a core; each 3D frame keeps a page's main thread waiting on its
+# software WebGL — measured, a page's main thread idle 63 % with the vehicle still, ~0 % with it moving and
+# its pose sent at 30 Hz). 15 Hz is smooth for a vehicle that moves at most a metre a second.
+EVERY_GRAPHS, EVERY_STATUS, EVERY_SLOW, EVERY_VIEW, EVERY_INSTRUMENTS, EVERY_CLOCK = 12, 8, 16, 2, 4, 4
 HEARTBEAT_S = 1.0          # core's operator-loss failsafe wants ≥ 1 Hz from the holder
 
 
@@ -202,12 +204,13 @@ class HmiApp:
             sessions = [s for s in self.sessions.values() if not s.closed]
         latest = self.latest
         k = self.ticks
+        view_now = k % EVERY_VIEW == 0
         with self.server.atomic():
-            if new_states:
-                self.scene.update_pose(latest)
+            if view_now and latest is not None:
+                self.scene.update_pose(latest)            # viser sends only what changed
             for sess in sessions:
                 with sess.quiet():
-                    sess.tick_fast(latest, age, k % EVERY_FOLLOW == 0, k % EVERY_CLOCK == 0 or link_changed)
+                    sess.tick_fast(latest, age, view_now, k % EVERY_CLOCK == 0 or link_changed)
         if k % EVERY_INSTRUMENTS == 0 or link_changed:
             for sess in sessions:
                 with sess.quiet():

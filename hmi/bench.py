@@ -72,6 +72,14 @@ LATENCY_PROBE = """() => {
   window.__latencyObserver.observe(document.body, {subtree: true, childList: true, attributes: true,
                                                    attributeFilter: ['data-step', 'data-wall', 'data-sent']});
   read();
+  // the page's main thread: time in tasks over 50 ms (the browser's "long tasks"), from now on
+  window.__longTasksMs = 0;
+  if (window.__longTaskObserver) window.__longTaskObserver.disconnect();
+  try {
+    window.__longTaskObserver = new PerformanceObserver((list) => {
+      for (const e of list.getEntries()) window.__longTasksMs += e.duration; });
+    window.__longTaskObserver.observe({type: 'longtask'});
+  } catch (e) {}
   // frame intervals: viser applies its messages and the 3D view redraws once per animation frame
   window.__frames = [];
   let last = performance.now();
@@ -304,6 +312,10 @@ class Browsers:
             page.evaluate("1")            # Playwright hands its queued websocket events to on_frame here
         return [(c[0], c[1]) for c in self.websocket_counts[:len(self.pages)]]
 
+    def long_tasks_ms(self) -> list[float]:
+        """Each page's main-thread time in long tasks (> 50 ms) since the probes were installed."""
+        return [float(page.evaluate("window.__longTasksMs || 0")) for page in self.pages]
+
     def frame_intervals_ms(self) -> list[float]:
         return [x for page in self.pages for x in page.evaluate("window.__frames || []")]
 
@@ -356,6 +368,7 @@ def _measure(seconds: float, hmi_pid: int, browsers: Browsers | None):
         latency = _latency_stats(browsers.latencies_ms(), browsers.frame_intervals_ms(), browsers.latency_split_ms())
         ws1 = browsers.websocket_totals()
         per_page = [((f1 - f0) / (t1 - t0), (b1 - b0) / (t1 - t0) / 1e3) for (f0, b0), (f1, b1) in zip(ws0, ws1)]
+        latency["long_tasks_percent"] = round(statistics.fmean(browsers.long_tasks_ms()) / (t1 - t0) / 10.0, 1)
         latency["websocket_per_page"] = {"frames_per_s": round(statistics.fmean(f for f, _ in per_page), 1),
                                          "kb_per_s": round(statistics.fmean(b for _, b in per_page), 1)}
     return t0, t1, round((c1 - c0) / (t1 - t0) * 100.0, 1), latency, round(os.getloadavg()[0], 2)
@@ -508,6 +521,9 @@ def format_table(r: dict) -> str:
         ("  of which core → HMI p50 / p95 [ms]", "—", part("1", "core_to_hmi"), part(n, "core_to_hmi")),
         ("  of which HMI → page p50 / p95 [ms]", "—", part("1", "hmi_to_page"), part(n, "hmi_to_page")),
         ("browser frame interval p50 [ms]", "—", lat_f("1", "p50"), lat_f(n, "p50")),
+        ("page main thread in long tasks [%]", "—", *(("—" if (r["latency_ms"].get(k) or {}).get("long_tasks_percent")
+                                                         is None else f"{r['latency_ms'][k]['long_tasks_percent']:.1f}")
+                                                        for k in ("1", n))),
         ("websocket to each page [frames/s]", "—", ws("1", "frames_per_s"), ws(n, "frames_per_s")),
         ("websocket to each page [kB/s]", "—", ws("1", "kb_per_s"), ws(n, "kb_per_s")),
         ("latency samples", "—", str((r["latency_ms"].get("1") or {}).get("samples", "—")),

@@ -399,10 +399,11 @@ class ClientSession:
                 f'line-height:1.5">{" · ".join(parts)}</div>')
 
     # --- the update thread's ticks ------------------------------------------------------------------
-    def tick_fast(self, state: dict | None, age: float | None, follow_now: bool, clock_now: bool = True) -> None:
+    def tick_fast(self, state: dict | None, age: float | None, view_now: bool, clock_now: bool = True) -> None:
+        """``view_now``: the 3D view's tick (the camera follows on the ticks the pose is sent)."""
         if clock_now:
             self.strip.tick_clock(state, age)
-        if state is not None and (self.preset == "chase" or follow_now):
+        if state is not None and view_now:
             self._follow(state)
 
     def tick_instruments(self, state: dict | None, stale: bool) -> None:

@@ -23,12 +23,15 @@ metacentric height, so one vertical thruster can hold depth with a small heel.
 
 from __future__ import annotations
 
+import struct
+from operator import itemgetter
 from typing import NamedTuple, Sequence
 
 import numpy as np
 
 from core.allocation_kernel import allocate
 from core.control_kernel import P_MASK0, P_MAX_RPM, P_N, p_layout
+from core.model.jit import BufferViews
 from core.params import Param, Registry
 from core.model.propeller import coefficients, nominal_power, nominal_thrust
 from core.model.vehicle import Vehicle
@@ -57,15 +60,17 @@ DEAD = 0.02          # efficiency below this: the thruster leaves the solution (
 
 
 class Allocation(NamedTuple):
-    thrust: list[float]            # N per thruster
-    rpm: list[float]               # commanded shaft speed per thruster
-    power: list[float]             # W per thruster at that speed (3.46)
+    thrust: tuple[float, ...]      # N per thruster
+    rpm: tuple[float, ...]         # commanded shaft speed per thruster
+    power: tuple[float, ...]       # W per thruster at that speed (3.46)
     tau: tuple[float, ...]         # achieved (X, Y, Z, K, M, N)
     saturated: Sequence[bool]      # per thruster: held at its limit
     dof_saturated: tuple[bool, bool, bool, bool]  # surge, sway, heave, yaw could not be delivered
 
 
-class Allocator:
+class Allocator(BufferViews):
+    _VIEWS = ("_buf", "_read_out")
+
     def __init__(self, vehicle: Vehicle, max_rpm: float | None = None,
                  dof_weights: dict[str, float] | None = None, thruster_weights=None):
         self.vehicle = vehicle
@@ -105,7 +110,7 @@ class Allocator:
         # everything the compiled allocation reads, in one array (``core.control_kernel.p_layout``)
         n, rows = self.n, len(ROWS)
         layout = p_layout(n, rows)
-        self.P = np.zeros(layout["fixed_rpm"][1])
+        self.P = np.zeros(layout["out"][1])
         view = {name: self.P[a:b] for name, (a, b) in layout.items()}
         self.P[P_N], self.P[P_MAX_RPM], self.P[P_MASK0] = n, self.max_rpm, self.mask0
         # one solution matrix per subset of free thrusters (bit i set = thruster i free)
@@ -126,8 +131,18 @@ class Allocator:
             if s is not None:
                 self._fixed_rpm[i] = s
                 self._fixed[i] = eff[i] * nominal_thrust(s, self._cpos[i], self._cneg[i])
-        self.out = self._out = np.zeros(4 * n + 9)
+        self.out = self._out = view["out"]
+        # the result read back in one ``struct`` call on P's buffer (``BufferViews``)
+        self._at_out = 8 * layout["out"][0]
+        self._views()
+        # … and cut into thrust, RPM, power, the achieved τ (X, Y, Z, K, N), saturated, DOFs not delivered
+        k = 4 * n
+        self._pieces = itemgetter(slice(0, n), slice(n, 2 * n), slice(2 * n, 3 * n), k, k + 1, k + 2, k + 3, k + 4,
+                                  slice(3 * n, k), slice(k + 5, k + 9))
         self._none_saturated = (False,) * n
+
+    def _views(self) -> None:
+        self._buf, self._read_out = self.P.data, struct.Struct(f"{4 * self.n + 9}d").unpack_from
 
     def set_health(self, efficiency, stuck_rpm) -> None:
         """Re-solve for what the thrusters can still give: ``efficiency`` per thruster (thrust per nominal
@@ -160,13 +175,10 @@ class Allocator:
 
     def result(self) -> Allocation:
         """The allocation the compiled kernel left in ``out`` (:meth:`solve`, or the controller's fused call)."""
-        o, n = self._out.tolist(), self.n
-        k = 4 * n
-        sat, dof = o[3 * n:k], o[k + 5:k + 9]
+        f, rpm, power, tx, ty, tz, tk, tn, sat, dof = self._pieces(self._read_out(self._buf, self._at_out))
         # nothing saturated (most steps): the one shared all-False tuple, not a new list
         # Allocation(...) without the Python frame of the named tuple's __new__ (once per step)
-        tau = (o[k], o[k + 1], o[k + 2], o[k + 3], 0.0, o[k + 4])
-        return _new(Allocation, (o[0:n], o[n:2 * n], o[2 * n:3 * n], tau,
+        return _new(Allocation, (f, rpm, power, (tx, ty, tz, tk, 0.0, tn),
                                  list(map(bool, sat)) if any(sat) else self._none_saturated,
                                  (dof[0] != 0.0, dof[1] != 0.0, dof[2] != 0.0, dof[3] != 0.0) if any(dof) else _NO_DOF))
 

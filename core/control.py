@@ -20,12 +20,14 @@ The law runs compiled (``core.control_kernel``, with the allocation after it in 
 from __future__ import annotations
 
 import math
+import struct
 from typing import Any
 
 import numpy as np
 
 from core import control_kernel as K
 from core.allocation import Allocation, Allocator
+from core.model.jit import BufferViews
 from core.model.vehicle import Vehicle
 from core.modes.base import OFF, POSITION, Reference
 from core.params import Param, Registry
@@ -76,7 +78,13 @@ Tau5 = tuple[float, float, float, float, float]
 _CODE = {OFF: K.CODE_OFF, POSITION: K.CODE_POSITION}          # anything else: velocity
 _codes: dict[tuple[str, ...], tuple[int, int, int, int]] = {}
 _NO_FF = (False, 0.0, 0.0)
-_Args = tuple[Any, Any, Any, Any, Any, Any, Any, Any, Any, Any, Any, Any]     # control_step's after C, before h
+_Args = tuple[Any, Any, Any, Any, Any, Any, Any, Any, Any, Any, Any, Any]     # the inputs of C but h
+# the step's inputs into C (``core.control_kernel``'s IN_* block) and its ν_d, ν̇_d, τ desired out of it, each one
+# ``struct`` call on the array's buffer: a tuple of numbers (of any number type) in, tuples out
+_INPUTS = struct.Struct(f"{K.IN_SIZE}d")
+_AT_INPUTS = 8 * K.IN_CODES
+_OUTPUTS = struct.Struct("13d")
+_AT_OUTPUTS = 8 * K.NU_D
 
 
 def _control_codes(control: tuple[str, ...]) -> tuple[int, int, int, int]:
@@ -91,10 +99,12 @@ def _floats(x: Any, n: int) -> tuple[float, ...]:
     return tuple(float(v) for v in x)[:n]
 
 
-class Controller:
+class Controller(BufferViews):
     """Position/velocity controller; configure() when parameters change, step() every loop.
 
     The law is compiled (``core.control_kernel``); this class holds its array ``C`` and gives it names."""
+
+    _VIEWS = ("_buf",)
 
     def __init__(self, vehicle: Vehicle):
         self.mass = _mass(vehicle)
@@ -103,6 +113,7 @@ class Controller:
         self.net_buoyancy = float(vehicle.net_buoyancy)
         self.C = np.zeros(K.C_SIZE)
         C = self.C
+        self._views()               # the inputs go in and ν_d, ν̇_d, τ desired come out through C's buffer
         C[K.MASS:K.MASS + 4] = self.mass
         C[K.DLIN:K.DLIN + 4] = self.d_lin
         C[K.DQUAD:K.DQUAD + 4] = self.d_quad
@@ -112,6 +123,9 @@ class Controller:
         self.integral = C[K.INTEGRAL:K.INTEGRAL + 4]        # views: the kernel's own numbers
         self.kp = self.kd = self.ki = self.vkp = self.vki = self.ilim = [0.0] * 4
         self.feedforward = True
+
+    def _views(self) -> None:
+        self._buf = self.C.data
 
     def configure(self, reg: Registry) -> None:
         v = reg.values
@@ -169,18 +183,28 @@ class Controller:
 
     @staticmethod
     def _normalised(args: _Args) -> _Args:
-        """The same arguments in the one form the kernel is compiled for (a list, an odd number type)."""
+        """The same inputs, each of the length the kernel reads (a mode's longer tuple, say)."""
         codes, a, b, c, d, e, reset, has_ff, cn, ce, eta, nu = args
         return (codes, _floats(a, 4), _floats(b, 4), _floats(c, 4), _floats(d, 4), _floats(e, 4),
                 tuple(bool(x) for x in reset)[:4], bool(has_ff), float(cn), float(ce), _floats(eta, 6), _floats(nu, 6))
 
+    def _inputs(self, ref: Reference, eta: Any, nu: Any, h: float) -> None:
+        """The step's inputs into ``C`` (the order of ``core.control_kernel``'s IN_* block)."""
+        ff = ref.current_ff
+        has_ff, cn, ce = _NO_FF if ff is None else (True, ff[0], ff[1])
+        codes = _codes.get(ref.control) or _control_codes(ref.control)
+        try:
+            _INPUTS.pack_into(self._buf, _AT_INPUTS, *codes, *ref.eta_d, *ref.eta_dot_d, *ref.eta_ddot_d, *ref.nu_d,
+                              *ref.nu_dot_d, *ref.reset_integrators, has_ff, cn, ce, *eta, *nu, h)
+        except struct.error:
+            args = self._normalised(self._args(ref, eta, nu))
+            _INPUTS.pack_into(self._buf, _AT_INPUTS, *args[0], *args[1], *args[2], *args[3], *args[4], *args[5], *args[6],
+                              *args[7:10], *args[10], *args[11], h)
+
     def step(self, ref: Reference, eta: Any, nu: Any, h: float) -> Tau5:
         """τ desired as (X, Y, Z, K, N) for the allocation."""
-        args = self._args(ref, eta, nu)
-        try:
-            K.control_step(self.C, *args, h)
-        except TypeError:
-            K.control_step(self.C, *self._normalised(args), float(h))
+        self._inputs(ref, eta, nu, h)
+        K.control_step(self.C)
         t = self.C[K.TAU_D:K.TAU_D + 5].tolist()
         return (t[0], t[1], t[2], t[3], t[4])
 
@@ -192,16 +216,15 @@ class Controller:
         ff = ref.current_ff
         has_ff, cn, ce = _NO_FF if ff is None else (True, ff[0], ff[1])
         codes = _codes.get(ref.control) or _control_codes(ref.control)
-        try:
-            bad = K.control_allocate(self.C, allocator.P, allocator.out, codes, ref.eta_d, ref.eta_dot_d,
-                                     ref.eta_ddot_d, ref.nu_d, ref.nu_dot_d, ref.reset_integrators, has_ff, cn, ce,
-                                     eta, nu, h)
-        except TypeError:
-            args = self._normalised(self._args(ref, eta, nu))
-            bad = K.control_allocate(self.C, allocator.P, allocator.out, *args, float(h))
-        c = self.C[K.NU_D:K.TAU_D + 5].tolist()
-        return ((c[8], c[9], c[10], c[11], c[12]), (c[0], c[1], c[2], c[3]), (c[4], c[5], c[6], c[7]),
-                allocator.result(), K.SIGNALS[bad] if bad else None)
+        buf = self._buf
+        try:      # :meth:`_inputs`, inline: this is the step's hot path
+            _INPUTS.pack_into(buf, _AT_INPUTS, *codes, *ref.eta_d, *ref.eta_dot_d, *ref.eta_ddot_d, *ref.nu_d,
+                              *ref.nu_dot_d, *ref.reset_integrators, has_ff, cn, ce, *eta, *nu, h)
+        except struct.error:
+            self._inputs(ref, eta, nu, h)
+        bad = K.control_allocate(self.C, allocator.P)
+        c = _OUTPUTS.unpack_from(buf, _AT_OUTPUTS)
+        return c[8:13], c[0:4], c[4:8], allocator.result(), K.SIGNALS[bad] if bad else None
 
     def saturation_feedback(self, dof_saturated: tuple[bool, ...], tau_achieved: tuple[float, ...]) -> None:
         """What the allocation delivered last step (for the anti-windup condition)."""

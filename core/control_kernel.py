@@ -8,8 +8,10 @@ on its τ, checks every number on its way to the thrusters and, when all are fin
 result back to the anti-windup for the next step — one compiled call per step instead of three Python
 ones and the sums of ``core.health``.
 
-The reference comes as tuples (the mode's ``Reference`` fields, passed as they are: cheaper than
-copying them into an array); ``codes`` per DOF are ``CODE_OFF``, ``CODE_POSITION``, ``CODE_VELOCITY``.
+The step's inputs — the mode's ``Reference``, the estimate, h — are in ``C`` too (``IN_*``): the caller packs
+them with one ``struct`` call, and each call takes only its arrays (a compiled call costs ≈ 0.2 µs an argument,
+and a tuple is unboxed number by number); ``codes`` per DOF are ``CODE_OFF``, ``CODE_POSITION``,
+``CODE_VELOCITY``. The allocation's result goes into the ``out`` block of ``P``.
 """
 
 from __future__ import annotations
@@ -27,7 +29,12 @@ KP, KD, KI, VKP, VKI, ILIM, MASS, DLIN, DQUAD = 0, 4, 8, 12, 16, 20, 24, 28, 32 
 NET_BUOYANCY, FEEDFORWARD, NED_INTEGRALS, PSI_PREV = 36, 37, 38, 39  # PSI_PREV NaN: no step yet
 INTEGRAL, DOF_SAT, TAU_CMD = 40, 44, 48  # 4, 4, 6 (X, Y, Z, K, M, N achieved)
 NU_D, NU_DOT_D, TAU_D = 54, 58, 62  # 4, 4, 5 (X, Y, Z, K, N desired)
-C_SIZE = 67
+# the step's inputs: codes, η_d, η̇_d, η̈_d, ν_d, ν̇_d and the integrators to reset (4 each, the Reference's
+# fields in its order), whether there is a current feed-forward and its NED current, η, ν (6 each), h
+IN_CODES, IN_ETA_D, IN_ETA_DOT_D, IN_ETA_DDOT_D, IN_NU_D, IN_NU_DOT_D, IN_RESET = 67, 71, 75, 79, 83, 87, 91
+IN_HAS_FF, IN_CN, IN_CE, IN_ETA, IN_NU, IN_H = 95, 96, 97, 98, 104, 110
+IN_SIZE = 44
+C_SIZE = 111
 
 # --- layout of the allocation's array P (``core.allocation.Allocator``) -----------------------------------
 P_N, P_MAX_RPM, P_MASK0, P_HEAD = 0, 1, 2, 3  # then mats, cols, lims, fixed, fixed_rpm
@@ -35,7 +42,14 @@ P_N, P_MAX_RPM, P_MASK0, P_HEAD = 0, 1, 2, 3  # then mats, cols, lims, fixed, fi
 
 def p_layout(n: int, rows: int) -> dict[str, tuple[int, int]]:
     """(start, end) in P of each block of the allocation for ``n`` thrusters and ``rows`` rows of τ."""
-    sizes = (("mats", (1 << n) * n * rows), ("cols", n * rows), ("lims", 6 * n), ("fixed", n), ("fixed_rpm", n))
+    sizes = (
+        ("mats", (1 << n) * n * rows),
+        ("cols", n * rows),
+        ("lims", 6 * n),
+        ("fixed", n),
+        ("fixed_rpm", n),
+        ("out", 4 * n + 9),
+    )
     out, k = {}, P_HEAD
     for name, size in sizes:
         out[name] = (k, k + size)
@@ -65,35 +79,23 @@ def wrap_pi(a: float) -> float:
     return _PI if f <= -_PI else f
 
 
-_REF = "UniTuple(float64, 4)"
-_ARGS = (
-    f"float64[::1], UniTuple(int64, 4), {_REF}, {_REF}, {_REF}, {_REF}, {_REF}, UniTuple(boolean, 4), boolean, "
-    "float64, float64, UniTuple(float64, 6), UniTuple(float64, 6), float64"
-)
-_STEP_SIG = f"void({_ARGS})"
-_ALLOC_SIG = f"int64(float64[::1], float64[::1], {_ARGS})"
-
-
-@kernel(_STEP_SIG)
-def control_step(
-    C: np.ndarray,
-    codes: tuple[int, int, int, int],
-    eta_d: tuple[float, ...],
-    eta_dot_d: tuple[float, ...],
-    eta_ddot_d: tuple[float, ...],
-    nu_d_ref: tuple[float, ...],
-    nu_dot_d_ref: tuple[float, ...],
-    reset: tuple[bool, bool, bool, bool],
-    has_ff: bool,
-    cn: float,
-    ce: float,
-    eta: tuple[float, ...],
-    nu: tuple[float, ...],
-    h: float,
-) -> None:
-    """τ desired (X, Y, Z, K, N) into ``C[TAU_D:]``, ν_d and ν̇_d into ``C[NU_D:]``, ``C[NU_DOT_D:]``."""
+@kernel("void(float64[::1])")
+def control_step(C: np.ndarray) -> None:
+    """τ desired (X, Y, Z, K, N) into ``C[TAU_D:]``, ν_d and ν̇_d into ``C[NU_D:]``, ``C[NU_DOT_D:]``, from the
+    inputs in ``C[IN_CODES:]``."""
+    codes = C[IN_CODES : IN_CODES + 4]
+    eta_d = C[IN_ETA_D : IN_ETA_D + 4]
+    eta_dot_d = C[IN_ETA_DOT_D : IN_ETA_DOT_D + 4]
+    eta_ddot_d = C[IN_ETA_DDOT_D : IN_ETA_DDOT_D + 4]
+    nu_d_ref = C[IN_NU_D : IN_NU_D + 4]
+    nu_dot_d_ref = C[IN_NU_DOT_D : IN_NU_DOT_D + 4]
+    has_ff = C[IN_HAS_FF] != 0.0
+    cn, ce = C[IN_CN], C[IN_CE]
+    eta = C[IN_ETA : IN_ETA + 6]
+    nu = C[IN_NU : IN_NU + 6]
+    h = C[IN_H]
     for i in range(4):
-        if reset[i]:
+        if C[IN_RESET + i] != 0.0:
             C[INTEGRAL + i] = 0.0
     psi = eta[5]
     c, s = math.cos(psi), math.sin(psi)
@@ -121,7 +123,7 @@ def control_step(
     tau[3] = 0.0
     for i in range(4):
         k = 4 if i == 3 else i  # τ row: X, Y, Z, (K), N
-        mode = codes[i]
+        mode = int(codes[i])
         if mode == CODE_OFF:
             C[INTEGRAL + i] = 0.0
             tau[k] = 0.0
@@ -155,11 +157,6 @@ def control_step(
 
 
 @compiled
-def _finite4(t: tuple[float, ...]) -> bool:
-    return math.isfinite(t[0]) and math.isfinite(t[1]) and math.isfinite(t[2]) and math.isfinite(t[3])
-
-
-@compiled
 def _finite(a: np.ndarray) -> bool:
     for x in a:
         if not math.isfinite(x):
@@ -167,30 +164,13 @@ def _finite(a: np.ndarray) -> bool:
     return True
 
 
-@kernel(_ALLOC_SIG)
-def control_allocate(
-    C: np.ndarray,
-    P: np.ndarray,
-    out: np.ndarray,
-    codes: tuple[int, int, int, int],
-    eta_d: tuple[float, ...],
-    eta_dot_d: tuple[float, ...],
-    eta_ddot_d: tuple[float, ...],
-    nu_d_ref: tuple[float, ...],
-    nu_dot_d_ref: tuple[float, ...],
-    reset: tuple[bool, bool, bool, bool],
-    has_ff: bool,
-    cn: float,
-    ce: float,
-    eta: tuple[float, ...],
-    nu: tuple[float, ...],
-    h: float,
-) -> int:
-    """:func:`control_step`, the allocation of its τ into ``out`` (``core.allocation_kernel``), then the health
-    check: the index in ``SIGNALS`` of the first signal that is not finite (0: none). Only when all are
-    finite does the allocation's result go back to the anti-windup (the caller's fault handling resets the
-    integrators otherwise)."""
-    control_step(C, codes, eta_d, eta_dot_d, eta_ddot_d, nu_d_ref, nu_dot_d_ref, reset, has_ff, cn, ce, eta, nu, h)
+@kernel("int64(float64[::1], float64[::1])")
+def control_allocate(C: np.ndarray, P: np.ndarray) -> int:
+    """:func:`control_step`, the allocation of its τ into ``P``'s ``out`` (``core.allocation_kernel``), then the
+    health check: the index in ``SIGNALS`` of the first signal that is not finite (0: none). Only when all
+    are finite does the allocation's result go back to the anti-windup (the caller's fault handling resets
+    the integrators otherwise)."""
+    control_step(C)
     n = int(P[P_N])
     rows = 5
     k = P_HEAD
@@ -202,19 +182,20 @@ def control_allocate(
     k += 6 * n
     fixed = P[k : k + n]
     fixed_rpm = P[k + n : k + 2 * n]
+    out = P[k + 2 * n : k + 2 * n + 4 * n + 9]
     tau = C[TAU_D : TAU_D + 5]
     allocate(
         tau[0], tau[1], tau[2], tau[3], tau[4], mats, cols, lims, P[P_MAX_RPM], int(P[P_MASK0]), fixed, fixed_rpm, out
     )
-    if not _finite4(eta_d):
+    if not _finite(C[IN_ETA_D : IN_ETA_D + 4]):
         return 1
-    if not _finite4(eta_dot_d):
+    if not _finite(C[IN_ETA_DOT_D : IN_ETA_DOT_D + 4]):
         return 2
-    if not _finite4(eta_ddot_d):
+    if not _finite(C[IN_ETA_DDOT_D : IN_ETA_DDOT_D + 4]):
         return 3
-    if not _finite4(nu_d_ref):
+    if not _finite(C[IN_NU_D : IN_NU_D + 4]):
         return 4
-    if not _finite4(nu_dot_d_ref):
+    if not _finite(C[IN_NU_DOT_D : IN_NU_DOT_D + 4]):
         return 5
     if not _finite(tau):
         return 6

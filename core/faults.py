@@ -32,13 +32,16 @@ in service).
 from __future__ import annotations
 
 import math
+import struct
 from typing import Any
 
 import numpy as np
 
-from core.faults_kernel import (R_FIXED, RES_HP, RES_R, RES_SLOW, S_BG, S_DLP, S_DQP, S_K, S_M44, S_MZG, S_NW,
-                                ST_COLS, TH_COLS, accumulate, isolate)
+from core.faults_kernel import (I_FIXED, R_FIXED, RES_HP, RES_R, RES_SLOW, S_BG, S_DLP, S_DQP, S_HP_TAU, S_K, S_M44,
+                                S_MZG, S_NW, S_PERSIST, S_RPM_TOL, TH_COLS, accumulate, isolate, model_layout,
+                                state_layout)
 from core.model.dynamics import pack
+from core.model.jit import BufferViews
 from core.params import Param, Registry
 
 OK, REDUCED, DEAD, STUCK = "ok", "reduced", "dead", "stuck"
@@ -71,6 +74,7 @@ def declare(reg: Registry, vehicle) -> None:
 
 
 SHAFT_REPORTING = 3    # this many shafts off their speed at once is the reporting, not the thrusters
+_NO_BIAS = (0.0, 0.0, 0.0, 0.0)
 
 
 def messages(found: list[dict], names: list[str], lost: list[str], weathervane: bool) -> list[tuple[str, str]]:
@@ -95,17 +99,39 @@ def messages(found: list[dict], names: list[str], lost: list[str], weathervane: 
     return out
 
 
-class FaultDetector:
+class FaultDetector(BufferViews):
     """Per-thruster health and the residual machinery; ``step`` every loop, after the observer."""
+
+    _VIEWS = ("_buf", "_inp")
 
     def __init__(self, vehicle, values: dict | None = None, h: float = 0.02):
         self.vehicle = vehicle
         self.names = vehicle.thruster_names
         self.n = n = len(self.names)
-        self.mp, self.thr = pack(vehicle)
+        mp, thr = pack(vehicle)
         T = vehicle.configuration_matrix()
-        self.cols = np.ascontiguousarray(T[[0, 1, 2, 3, 5]].T)      # per thruster: X, Y, Z, K, N
-        self.wrow = np.array([1.0, 1.0, 1.0, 1.0 / LEVER_M ** 2, 1.0 / LEVER_M ** 2])
+        # the kernel's model: one array (``core.faults_kernel.model_layout``), named views into it
+        km = model_layout(n)
+        self._K = np.zeros(km["wrow"].stop)
+        self._K[km["mp"]], self._K[km["thr"]] = mp, thr.ravel()
+        self.mp, self.thr = self._K[km["mp"]], self._K[km["thr"]].reshape(thr.shape)
+        self.cols = self._K[km["cols"]].reshape((n, 5))
+        self.cols[:] = T[[0, 1, 2, 3, 5]].T                         # per thruster: X, Y, Z, K, N
+        self.wrow = self._K[km["wrow"]]
+        self.wrow[:] = (1.0, 1.0, 1.0, 1.0 / LEVER_M ** 2, 1.0 / LEVER_M ** 2)
+        # … and its state with the step's inputs (``state_layout``): the health and stuck shaft speeds (NaN:
+        # free) outlive a reset, the rest is the residual's history
+        ks = self._layout = state_layout(n)
+        self._S = np.zeros(ks["inp"].stop)
+        self._hs = self._S[ks["hs"]].reshape((2, n))
+        self._th = self._S[ks["th"]].reshape((n, TH_COLS))
+        self._sums, self._st = self._S[ks["sums"]], self._S[ks["st"]]
+        self._res = self._S[ks["res"]].reshape((3, 5))
+        self._out = self._S[ks["out"]]
+        # the inputs go in with one ``struct`` call on the array's buffer (a tuple of them would be unboxed
+        # number by number by the compiled call; ``struct`` also takes any number type the vehicle reports)
+        self._at_inp = 8 * ks["inp"].start
+        self._views()
         M = vehicle.mass_total()
         self.m44 = float(M[3, 3])
         self.m_zg = vehicle.mass * vehicle.r_g[2]                   # sway–roll coupling of M_RB
@@ -114,7 +140,7 @@ class FaultDetector:
         self.efficiency = [1.0] * n
         self.stuck_rpm: list[float | None] = [None] * n
         self.status = [OK] * n
-        self._hs = np.ones((2, n))              # health, stuck shaft speed (NaN: free) — the kernel's view
+        self._hs[0] = 1.0
         self._hs[1] = np.nan
         self._nw = 0
         self.detections: list[dict] = []
@@ -122,6 +148,9 @@ class FaultDetector:
         self.shaft_reporting_fault = False
         self.configure(values or {})
         self.reset()
+
+    def _views(self) -> None:
+        self._buf, self._inp = self._S.data, struct.Struct(f"{I_FIXED + 2 * self.n}d")
 
     def configure(self, v: dict) -> None:
         g = v.get
@@ -141,21 +170,21 @@ class FaultDetector:
         if nw != self._nw:
             self._nw = nw
             self.reset()
+        st = self._st
+        st[S_RPM_TOL], st[S_PERSIST], st[S_HP_TAU] = self.rpm_tol, self.rpm_persist, self.hp_tau
 
     def reset(self) -> None:
         """Forget the residual's history (the health stays)."""
         n, nw = self.n, self._nw
-        self._th = np.zeros((n, TH_COLS))
+        self._S[self._layout["th"].start:] = 0.0          # all but the health
         self._ring = np.zeros((nw, n + R_FIXED))
-        self._sums = np.zeros(n + R_FIXED)
-        self._st = np.zeros(ST_COLS)
-        self._st[S_NW], self._st[S_M44], self._st[S_MZG], self._st[S_BG] = nw, self.m44, self.m_zg, self.bg
-        self._st[S_DLP], self._st[S_DQP] = self.vehicle.damping_linear[3], self.vehicle.damping_quadratic[3]
-        self._out = np.zeros(3 * n + 4)
+        st = self._st
+        st[S_NW], st[S_M44], st[S_MZG], st[S_BG] = nw, self.m44, self.m_zg, self.bg
+        st[S_DLP], st[S_DQP] = self.vehicle.damping_linear[3], self.vehicle.damping_quadratic[3]
+        st[S_RPM_TOL], st[S_PERSIST], st[S_HP_TAU] = self.rpm_tol, self.rpm_persist, self.hp_tau
         self._t_prev: float | None = None
         self._t0: float | None = None
         self._started = False
-        self._res = np.zeros((3, 5))
         self._iso = np.zeros(3)
         self._judged = np.array([0.0 if st in (DEAD, STUCK) else 1.0 for st in self.status])
         self.r, self.r_slow, self.r_hp = self._res[RES_R], self._res[RES_SLOW], self._res[RES_HP]
@@ -214,7 +243,6 @@ class FaultDetector:
         if not self._started:                   # the shafts start where they are
             self._th[:, 0] = raw.rpm
             self._started = True
-        u, v, w, p, _, r = est.nu
         cn, ce = current if current is not None else (0.0, 0.0)
         if current is not None and self.candidate is None:
             cw = self._cur_window
@@ -223,14 +251,12 @@ class FaultDetector:
                 del cw[0]
         fresh = self._fresh and bias is not None
         c0 = self._held or (self._cur_window[0] if self._cur_window else (cn, ce))
-        b = bias if bias is not None else (0.0, 0.0, 0.0, 0.0)
-        inp = (float(dt), u, v, w, p, r, est.eta[3], cn, ce, est.eta[5], self.rpm_tol,
-               1.0 if fresh else min(1.0, dt / self.hp_tau), 0.0 if self.candidate is None else 1.0,
-               0.0 if bias is None else 1.0, b[0], b[1], b[2], b[3], c0[0], c0[1], self.rpm_persist)
+        b = bias if bias is not None else _NO_BIAS
+        # the order of ``core.faults_kernel``'s I_* inputs
+        self._inp.pack_into(self._buf, self._at_inp, dt, *est.eta, *est.nu, cn, ce, fresh, self.candidate is not None,
+                            bias is not None, *b, c0[0], c0[1], *raw.rpm, *rpm_cmd)
         out = self._out
-        rpm = raw.rpm if all(type(x) is float for x in raw.rpm) else tuple(map(float, raw.rpm))   # one compiled form
-        off, alive, full, norm2 = accumulate(inp, rpm, rpm_cmd, self._hs, self.mp, self.thr, self.cols, self.wrow,
-                                             self._th, self._ring, self._sums, self._st, self._res, out)
+        off, alive, full, norm2 = accumulate(self._K, self._S, self._ring)
         found: list[dict[str, Any]] = []
         if off:
             # a shaft is judged only while another proves the speeds are reported: turning, and where expected

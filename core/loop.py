@@ -514,7 +514,8 @@ class Core:
             self.faults.events.clear()
         if self.link is not None:
             self.link.step(ctx, sup, self._link_status(t))
-        self.authority.step(t, self._emit_control)
+        if self.authority.pending is not None:       # a hand-over waits for the holder's answer
+            self.authority.step(t, self._emit_control)
         for cmd in self.queue.drain() if self.queue else ():
             ctx.mode_request = None
             try:
@@ -563,10 +564,11 @@ class Core:
             energy = self.energy_j
             for i, p in enumerate(power):
                 energy[i] += p * h
-        self._flush_events()
+        if ctx.events:
+            self._flush_events()
         # StepRecord(...) and Actuation(...) above without the Python frame of a named tuple's __new__
         rec = _new(StepRecord, (t, self.step_count, m, ref, nu_d, nu_dot_d, tau_d, tau, rpm_cmd, thrust,
-                                power, saturated, dof_saturated, sup.mode, sup.armed, sup.estop))
+                                power, saturated, dof_saturated, sup.current.name, sup.armed, sup.estop))
         self.step_count += 1
         return rec
 

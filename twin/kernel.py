@@ -38,7 +38,9 @@ B_COLS = 13
 MODEL_NOMINAL, MODEL_ADVANCE = 0.0, 1.0
 
 
-@njit(cache=True)
+# inlined into advance: called four times a sub-step, it would take its ten arrays each time (≈ a third of the
+# integration's cost, measured); the arithmetic is the same, so is every bit of the result
+@njit(cache=True, inline="always")
 def _derivative(x, tau, vc_n, body, mrb, madd, minv, dl, dq, out):
     phi, theta, psi = x[3], x[4], x[5]
     u, v, w, p, q, r = x[6], x[7], x[8], x[9], x[10], x[11]
@@ -168,9 +170,10 @@ def _thrusts(x, rpm, vc_n, body, thr, thrust):
 def state_layout(nthr: int) -> dict[str, slice]:
     """Slices of ``s``: x (η, ν), rpm, energy (J), thrust, power, tau, rpm_cmd, current (NED), and the
     thruster faults: efficiency (thrust delivered per nominal thrust, 1 = healthy) and stuck (the shaft speed
-    a jammed thruster holds, NaN = free)."""
+    a jammed thruster holds, NaN = free); then the integrator's scratch (``work``: RK4's four slopes and its
+    trial state)."""
     sizes = (("x", 12), ("rpm", nthr), ("energy", nthr), ("thrust", nthr), ("power", nthr), ("tau", 6),
-             ("rpm_cmd", nthr), ("current", 3), ("efficiency", nthr), ("stuck", nthr))
+             ("rpm_cmd", nthr), ("current", 3), ("efficiency", nthr), ("stuck", nthr), ("work", 5 * 12))
     out, k = {}, 0
     for name, n in sizes:
         out[name] = slice(k, k + n)
@@ -179,12 +182,12 @@ def state_layout(nthr: int) -> dict[str, slice]:
 
 
 @njit(cache=True)
-def advance(s, model, work, nthr, dt, nsub):
+def advance(s, model, nthr, dt, nsub):
     """Advance the vehicle ``dt`` seconds in ``nsub`` RK4 sub-steps, thrusters included, in place.
 
     ``s`` as :func:`state_layout`: η and ν; actual shaft speeds; energy per thruster (3.47 on the
     actual speed, J); thrust, power and τ of the last sub-step; commanded speeds; the current; the
-    thruster faults (efficiency, stuck shaft speed).
+    thruster faults (efficiency, stuck shaft speed); the integrator's scratch.
     ``model`` as :func:`pack` (one flat array: each argument of a compiled call costs ≈ 0.2 µs).
     """
     x = s[0:12]
@@ -197,6 +200,7 @@ def advance(s, model, work, nthr, dt, nsub):
     vc_n = s[18 + 5 * nthr:21 + 5 * nthr]
     eff = s[21 + 5 * nthr:21 + 6 * nthr]
     stuck = s[21 + 6 * nthr:21 + 7 * nthr]
+    work = s[21 + 7 * nthr:81 + 7 * nthr].reshape((5, 12))
     body = model[0:B_COLS]
     o = B_COLS
     mrb = model[o:o + 36].reshape((6, 6))

@@ -8,6 +8,7 @@ by the nominal period) and in real time (t is the monotonic clock), like it driv
 from __future__ import annotations
 
 import math
+import struct
 
 import numpy as np
 
@@ -15,6 +16,7 @@ from core.errors import ValidationError, require_finite
 from core.vehicle_io import Measurement
 from twin import kernel
 from twin.current import CurrentModel
+from core.model.jit import BufferViews
 from core.model.vehicle import Vehicle, load_vehicle
 
 MAX_SUBSTEP_S = 0.01      # RK4 step: ≤ 10 ms keeps the roll/pitch pendulum (≈ 2.2 s) and the 0.2 s
@@ -24,17 +26,18 @@ _CONTINUOUS = tuple(Measurement._field_defaults[f] for f in Measurement._fields[
 MAX_CATCH_UP_S = 0.5      # a stalled real-time loop is not replayed beyond this (the twin "freezes")
 
 
-class Twin:
+class Twin(BufferViews):
     """One simulated vehicle. Not thread-safe: core's loop is its only user."""
 
     name = "twin"
+    _VIEWS = ("_buf", "_eta", "_rpm")
 
     def __init__(self, vehicle: Vehicle | str, t0: float = 0.0, eta0=None):
         self.vehicle = load_vehicle(vehicle) if isinstance(vehicle, str) else vehicle
         self._model = kernel.pack(self.vehicle)
         self.nthr = n = len(self.vehicle.thrusters)
         layout = kernel.state_layout(n)
-        self.s = np.zeros(layout["stuck"].stop)
+        self.s = np.zeros(layout["work"].stop)
         # named views into the one state array the kernel updates in place
         self.x, self.rpm, self.energy_j = self.s[layout["x"]], self.s[layout["rpm"]], self.s[layout["energy"]]
         self.thrust, self.power, self.tau = self.s[layout["thrust"]], self.s[layout["power"]], self.s[layout["tau"]]
@@ -42,14 +45,19 @@ class Twin:
         self.efficiency, self.stuck_rpm = self.s[layout["efficiency"]], self.s[layout["stuck"]]
         self.efficiency[:] = 1.0
         self.stuck_rpm[:] = np.nan
-        assert layout["rpm"].start == layout["x"].stop
-        self._measured = self.s[layout["x"].start:layout["rpm"].stop]
+        # η, ν and the shaft speeds out of ``s``, the commands into it, through its buffer (``BufferViews``)
+        self._at_nu = 8 * (layout["x"].start + 6)
+        self._at_rpm = 8 * layout["rpm"].start
+        self._at_rpm_cmd = 8 * layout["rpm_cmd"].start
+        self._views()
         self._substeps = (0.0, 1)                 # (dt, RK4 sub-steps) of the last advance: lock-step repeats it
         self.current_model = CurrentModel()
         # by default the vehicle floats at the surface, as it is before a dive
         self.x[:6] = eta0 if eta0 is not None else (0.0, 0.0, self.floating_depth(), 0.0, 0.0, 0.0)
-        self._work = np.zeros((5, 12))
         self.t = t0
+
+    def _views(self) -> None:
+        self._buf, self._eta, self._rpm = self.s.data, struct.Struct("6d"), struct.Struct(f"{self.nthr}d")
 
     def floating_depth(self) -> float:
         """Depth of CO where the submerged part of the frame carries the weight (kernel's surface model)."""
@@ -60,13 +68,14 @@ class Twin:
     # --- VehicleIO -------------------------------------------------------------------------
     def read(self, t: float) -> Measurement:
         self.advance_to(t)
-        x = self._measured.tolist()               # η, ν and the shaft speeds, one copy
+        s, six = self._buf, self._eta.unpack_from
         # Measurement(t, η, ν, rpm) with every other field at its default, without the Python frame of
         # the named tuple's __new__ (one per step)
-        return _new(Measurement, (self.t, tuple(x[0:6]), tuple(x[6:12]), tuple(x[12:])) + _CONTINUOUS)
+        return _new(Measurement, (self.t, six(s), six(s, self._at_nu), self._rpm.unpack_from(s, self._at_rpm))
+                    + _CONTINUOUS)
 
     def write(self, t: float, rpm) -> None:
-        self.rpm_cmd[:] = rpm
+        self._rpm.pack_into(self._buf, self._at_rpm_cmd, *rpm)
 
     def close(self) -> None:
         pass
@@ -84,7 +93,7 @@ class Twin:
             self._substeps = (dt, nsub)
         if self._current_varies:
             self.current_ned[:] = self._current_model.at(self.t, float(self.x[2]))
-        kernel.advance(self.s, self._model, self._work, self.nthr, dt, nsub)
+        kernel.advance(self.s, self._model, self.nthr, dt, nsub)
         self.t = t
 
     # --- environment -----------------------------------------------------------------------

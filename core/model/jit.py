@@ -28,3 +28,22 @@ def kernel(signature: str) -> Callable[[F], F]:
         return cast(F, njit([signature], cache=True)(fn))
 
     return wrap
+
+
+class BufferViews:
+    """A holder of arrays that reads and writes them from Python through their buffers (``struct`` on a
+    ``memoryview``: tuples out and any numbers in, cheaper than ``tolist`` or slice assignment). Those handles do
+    not pickle: ``_views()`` makes them (call it once the arrays exist), a pickle leaves them out and unpickling
+    makes them again, so the holder pickles as it did with its arrays alone."""
+
+    _VIEWS: tuple[str, ...] = ()  # the attributes ``_views`` sets
+
+    def _views(self) -> None:
+        raise NotImplementedError
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {k: v for k, v in self.__dict__.items() if k not in self._VIEWS}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._views()

@@ -27,11 +27,13 @@ grows without bound; when it can move again it resumes from there.
 from __future__ import annotations
 
 import math
+import struct
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from core.errors import ValidationError
+from core.model.jit import BufferViews
 from core.modes.base import POSITION, Mode, Reference
 from core.params import Param, Registry
 from core.modes import dp_kernel as K
@@ -40,6 +42,13 @@ from core.reference import third_order_matrices
 from core.schemas import Empty, Setpoint
 
 DOFS = ("north", "east", "down", "heading")
+# dp_step_to's inputs into S and its outputs out of it, each one ``struct`` call on the array's buffer
+_INPUTS = struct.Struct(f"{K.IN_SIZE}d")
+_AT_INPUTS = 8 * K.IN_ROW * K.COLS
+_OUTPUTS = struct.Struct(f"{K.OUT_SIZE}d")
+_AT_OUTPUTS = 8 * K.OUT_ROW * K.COLS
+_ALL_POSITION = (POSITION, POSITION, POSITION, POSITION)
+_STILL = (0.0, 0.0, 0.0, 0.0)
 _UNITS = {"north": "m", "east": "m", "down": "m", "heading": "deg"}
 
 
@@ -85,13 +94,12 @@ def declare(reg: Registry, vehicle) -> None:
 
 
 @dataclass
-class DPMode(Mode):
+class DPMode(Mode, BufferViews):
     name: str = "dp"
     doc: str = "dynamic positioning: hold or move to a north/east/down/heading set-point"
     setpoint: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0, 0.0])
     wait_events: int = 0
-    S: np.ndarray = field(default_factory=lambda: np.zeros((5, K.COLS)))   # see core.modes.dp_kernel
-    _out: np.ndarray = field(default_factory=lambda: np.zeros(21))
+    S: np.ndarray = field(default_factory=lambda: np.zeros((K.DP_ROWS, K.COLS)))   # see core.modes.dp_kernel
     _wait_on: bool = True
     _configured: tuple = ()
     _depth_ramp: tuple[float, float] | None = None    # (target depth, m/s): the set-point's depth moves there
@@ -100,6 +108,12 @@ class DPMode(Mode):
 
     def __post_init__(self) -> None:
         self.commands = {"setpoint": (Setpoint, self._cmd_setpoint), "hold": (Empty, self._cmd_hold)}
+        self._views()               # dp_step_to's inputs go in and its outputs come out through S's buffer
+
+    _VIEWS = ("_buf",)
+
+    def _views(self) -> None:
+        self._buf = self.S.data
 
     # --- life cycle ---------------------------------------------------------------------------
     def enter(self, ctx, m) -> None:
@@ -213,16 +227,16 @@ class DPMode(Mode):
             self._weathervane(ctx, m)
         elif self._vane is not None:              # sway is back: the heading stays where the vane left it
             self._vane = self._vane_current = None
-        eta, nu = m.eta, m.nu
-        K.dp_step_to(S, self._wait_on, eta[0], eta[1], eta[2], eta[5], nu[0], nu[1], nu[2], nu[5],
-                     sp[0], sp[1], sp[2], sp[3], self._out)
-        (n, nd, ndd, e, ed, edd, d, dd, ddd, y, yd, ydd, w0, w1, w2, w3, t0, t1, t2, t3, moving) = self._out.tolist()
-        w0, w1, w2, w3 = w0 != 0.0, w1 != 0.0, w2 != 0.0, w3 != 0.0
-        if t0 or t1 or t2 or t3:
-            self._report(ctx, (t0, t1, t2, t3))
-        return Reference((POSITION, POSITION, POSITION, POSITION), (n, e, d, y), (nd, ed, dd, yd), (ndd, edd, ddd, ydd),
-                         waiting=(w0, w1, w2, w3), moving=moving != 0.0, reset_integrators=(w0 or w1, w0 or w1, w2, w3),
-                         target=(sp[0], sp[1]))
+        buf = self._buf
+        _INPUTS.pack_into(buf, _AT_INPUTS, self._wait_on, *m.eta, *m.nu, *sp)
+        K.dp_step_to(S)
+        o = _OUTPUTS.unpack_from(buf, _AT_OUTPUTS)
+        w0, w1, w2, w3 = o[12] != 0.0, o[13] != 0.0, o[14] != 0.0, o[15] != 0.0
+        if o[16] or o[17] or o[18] or o[19]:
+            self._report(ctx, o[16:20])
+        # positionally, in the field order of Reference: η_d, η̇_d, η̈_d, ν_d, ν̇_d, waiting, moving, reset, target
+        return Reference(_ALL_POSITION, o[0:4], o[4:8], o[8:12], _STILL, _STILL, (w0, w1, w2, w3), o[20] != 0.0,
+                         (w0 or w1, w0 or w1, w2, w3), (sp[0], sp[1]))
 
     def _weathervane(self, ctx, m) -> None:
         p, sp = ctx.params.values, self.setpoint

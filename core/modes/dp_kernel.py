@@ -3,11 +3,11 @@
 Pure functions over small arrays owned by :class:`core.modes.dp.DPMode` (compiled with numba:
 in Python they cost ≈ 10 µs per step, a quarter of the closed-loop budget; compiled, ≈ 1 µs).
 
-Everything lives in one array ``S`` (5 × 24; one argument to a compiled call costs ≈ 0.2 µs):
+Everything lives in one array ``S`` (DP_ROWS × 24; one argument to a compiled call costs ≈ 0.2 µs):
 rows 0–3 are north, east, down, heading with the columns below; row 4 holds the limits
 [forward, backward, lateral, vertical, turn rate, accel surge, sway, heave, yaw] (SI), the damping
-exponent p and the step h. ``X`` = η_d, η̇_d, η̈_d; ``Phi`` (9) and ``Gamma`` (3) are the exact ZOH
-discretisation of (3.7) per row (``core.reference``).
+exponent p and the step h; rows 5 and 6 are :func:`dp_step_to`'s inputs and outputs. ``X`` = η_d, η̇_d,
+η̈_d; ``Phi`` (9) and ``Gamma`` (3) are the exact ZOH discretisation of (3.7) per row (``core.reference``).
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import math
 from numba import njit
 
 from core.control_kernel import wrap_pi
-from core.model.jit import kernel
+from core.model.jit import compiled, kernel
 
 NO_CHANGE, FROZE, RESTARTED = 0, 1, 2
 # columns of rows 0–3
@@ -26,6 +26,11 @@ C_ETA, C_RATE, C_T_STOP, C_T_START, C_TRANSITION, C_LAG = 18, 19, 20, 21, 22, 23
 COLS = 24
 # row 4
 LIM_ROW, C_POWER, C_H = 4, 9, 10
+# :func:`dp_step_to`'s rows: its inputs (waiting on, η, ν, the set-point) and its outputs
+IN_ROW, OUT_ROW = 5, 6
+IN_WAIT, IN_ETA, IN_NU, IN_SP = 0, 1, 7, 13
+IN_SIZE, OUT_SIZE = 17, 21
+DP_ROWS = 7
 
 
 @njit(cache=True)
@@ -109,19 +114,9 @@ def waiting_step(X, eta, rates, targets, waiting, t_stop, t_start, transitions, 
                     X[i, 0] = _wrap(X[i, 0])
 
 
-_DP_SIG = "void(float64[:, ::1], boolean, " + "float64, " * 8 + "float64[::1])"
-_DP_TO_SIG = "void(float64[:, ::1], boolean, " + "float64, " * 12 + "float64[::1])"
-
-
-@kernel(_DP_SIG)
-def dp_step(S, wait_on, n, e, d, psi, u, v, w, r, out):
-    """One DP reference step towards the targets in ``S``: (3.7) with saturation, then the waiting algorithm
-    (4.1–4.2).
-
-    The measurement comes as floats (η: n, e, d, ψ; ν: u, v, w, r) — cheaper to pass than to
-    write into ``S`` from Python; ``out`` receives η_d, η̇_d, η̈_d per DOF, the waiting flags and the
-    transitions (20 numbers) so the caller reads one short list.
-    """
+@compiled
+def _dp_step(S, wait_on, n, e, d, psi, u, v, w, r, out):
+    """:func:`dp_step` for any layout of ``out`` (a row of ``S`` from :func:`dp_step_to`)."""
     X = S[0:4, C_X:C_X + 3]
     waiting = S[0:4, C_WAITING]
     c, s = math.cos(psi), math.sin(psi)
@@ -136,21 +131,38 @@ def dp_step(S, wait_on, n, e, d, psi, u, v, w, r, out):
         for i in range(4):
             S[i, C_TRANSITION] = NO_CHANGE
     for i in range(4):
-        out[3 * i] = X[i, 0]
-        out[3 * i + 1] = X[i, 1]
-        out[3 * i + 2] = X[i, 2]
+        out[i] = X[i, 0]
+        out[4 + i] = X[i, 1]
+        out[8 + i] = X[i, 2]
         out[12 + i] = waiting[i]
         out[16 + i] = S[i, C_TRANSITION]
 
 
-@kernel(_DP_TO_SIG)
-def dp_step_to(S, wait_on, n, e, d, psi, u, v, w, r, sp_n, sp_e, sp_d, sp_psi, out):
-    """:func:`dp_step` towards the set-point (``sp_*``): the heading's target is the set-point the short way
-    round from the reference; ``out[20]`` also says whether the reference still moves (21 numbers)."""
+@kernel("void(float64[:, ::1], boolean, " + "float64, " * 8 + "float64[::1])")
+def dp_step(S, wait_on, n, e, d, psi, u, v, w, r, out):
+    """One DP reference step towards the targets in ``S``: (3.7) with saturation, then the waiting algorithm
+    (4.1–4.2).
+
+    The measurement comes as floats (η: n, e, d, ψ; ν: u, v, w, r); ``out`` receives η_d (n, e, d, ψ), η̇_d,
+    η̈_d, the waiting flags and the transitions, four of each (20 numbers).
+    """
+    _dp_step(S, wait_on, n, e, d, psi, u, v, w, r, out)
+
+
+@kernel("void(float64[:, ::1])")
+def dp_step_to(S):
+    """:func:`dp_step` towards the set-point, all in ``S`` (``DP_ROWS`` rows; one argument to pass): the inputs
+    in row ``IN_ROW`` (``IN_*``: whether waiting is on, η, ν, the set-point n, e, d, ψ), the heading's target
+    the set-point the short way round from the reference, and in row ``OUT_ROW`` :func:`dp_step`'s 20 numbers
+    and whether the reference still moves (21)."""
+    i = S[IN_ROW]
+    sp_n, sp_e, sp_d, sp_psi = i[IN_SP], i[IN_SP + 1], i[IN_SP + 2], i[IN_SP + 3]
     psi_d = S[3, C_X]
     S[0, C_TARGET], S[1, C_TARGET], S[2, C_TARGET] = sp_n, sp_e, sp_d
     S[3, C_TARGET] = psi_d + wrap_pi(sp_psi - psi_d)
-    dp_step(S, wait_on, n, e, d, psi, u, v, w, r, out)
+    out = S[OUT_ROW]
+    _dp_step(S, i[IN_WAIT] != 0.0, i[IN_ETA], i[IN_ETA + 1], i[IN_ETA + 2], i[IN_ETA + 5], i[IN_NU], i[IN_NU + 1],
+             i[IN_NU + 2], i[IN_NU + 5], out)
     X = S[0:4, C_X:C_X + 3]
     moving = (abs(X[0, 1]) + abs(X[1, 1]) + abs(X[2, 1]) + abs(X[3, 1]) > 1e-4
               or abs(sp_n - X[0, 0]) + abs(sp_e - X[1, 0]) + abs(sp_d - X[2, 0])

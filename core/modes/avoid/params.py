@@ -179,12 +179,14 @@ class SettingsCache:
     """``get(ctx)`` → the Settings for the registry's current version (built once per change)."""
 
     def __init__(self) -> None:
-        self._version: tuple[int, int] | None = None
+        self._params: Registry | None = None
+        self._version = -1
         self._settings: Settings | None = None
 
     def get(self, params: Registry) -> Settings:
-        key = (id(params), params.version)
-        if self._version != key or self._settings is None:
-            self._settings = Settings.from_values(params.values)
-            self._version = key
-        return self._settings
+        settings = self._settings
+        # asked every step by the filter: the cheapest test first (the registry itself, then its version)
+        if params is not self._params or params.version != self._version or settings is None:
+            settings = self._settings = Settings.from_values(params.values)
+            self._params, self._version = params, params.version
+        return settings

@@ -15,8 +15,9 @@ It starts ``rov core`` and ``rov hmi`` as subprocesses on free ports of 127.0.0.
    period error p99 < 2 ms and no overrun.
 
 Core and browsers share the machine here, whereas in service the browsers run on the operators'
-computers: by default they run at niceness 10 (``--browser-nice 0`` for equal priority, the worst
-case). The 1-minute load average is reported with each phase.
+computers: by default they start at niceness 10 (``--browser-nice 0`` for equal priority, the worst
+case) — chromium, run as root, still gives its UI and GPU threads display priority (nice −8). The 1-minute
+load average is reported with each phase.
 
 Core's state message has ``loop.period_error_ms`` and ``loop.step_time_ms`` of each step and a running
 ``overruns`` count; it does not publish periods core skipped after an overrun (those steps never

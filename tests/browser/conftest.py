@@ -124,9 +124,10 @@ BROWSER_NICE = 10
 
 @pytest.fixture(scope="session", autouse=True)
 def browsers_yield_the_cpu() -> None:
-    """In a pytest-xdist worker the browser tests (and the core, HMI and chromium they start, which inherit
-    it) run at niceness 10: the other worker's tests hold real-time deadlines (a liveliness lease, a
-    link's timeout), the browser tests' waits are generous, so the CPU goes to the deadlines first."""
+    """In a pytest-xdist worker the browser tests (and the core and HMI they start, which inherit it) run at
+    niceness 10: the other worker's tests hold real-time deadlines (a liveliness lease, a link's timeout), the
+    browser tests' waits are generous. Chromium's own UI and GPU threads do not keep it: run as root, chromium
+    gives them display priority (nice −8) whatever it inherits."""
     if os.environ.get("PYTEST_XDIST_WORKER"):
         with contextlib.suppress(OSError):
             os.nice(BROWSER_NICE)
@@ -349,7 +350,7 @@ class HmiPage:
         self.wait_link("OK", timeout=timeout)
         first = wait_for(self.clock_step, timeout, interval=0.05, what="a telemetry clock")
         wait_for(lambda: (self.clock_step() or 0) > first, timeout, interval=0.05, what="the telemetry clock to advance")
-        self.button("Go to set-point").wait_for(state="visible")      # the DP tab is built too
+        self.button("Go to set-point").wait_for(state="visible", timeout=PAGE_TIMEOUT_MS)   # the DP tab is built too
 
     def layout(self) -> str | None:
         # the page's own timeout: a second browser on a busy 2-core machine may not answer for 15 s and more

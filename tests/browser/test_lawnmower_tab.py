@@ -136,6 +136,7 @@ def test_lawnmower_preview_rehearse_send(stack, open_browser, record_property):
     assert stack.state()["guidance"]["mission_id"] == g["mission_id"]          # the running mission is untouched
     assert page.command("mission_abort")["ok"]
     wait_for(lambda: stack.state()["mode"] == "dp", 10.0, what="DP hold after the abort")
+    page.close()                  # the next test's browser builds its page alone (two at once starve on 2 cores)
 
 
 def test_path_tab_click_in_3d_adds_a_waypoint_on_the_depth_plane(stack, open_browser):

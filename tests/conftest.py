@@ -81,7 +81,7 @@ def pytest_unconfigure(config) -> None:
 def pytest_collection_modifyitems(config, items) -> None:
     """Everything under tests/zenoh/ carries the ``zenoh`` marker (``-m 'not zenoh'`` skips it).
 
-    Under pytest-xdist (``.ci/run``: ``-n 2 --dist loadgroup``) each module is one unit of work (an
+    Under pytest-xdist (``-n 2 --dist loadgroup --no-loadscope-reorder``) each module is one unit of work (an
     ``xdist_group``), so its module-scoped fixtures (a core, a stack) start once, and all of tests/browser/ is
     one unit: two pages of software WebGL at once would only share the same two cores, so the browser
     modules run one after another in one worker while the other worker runs the rest, most of which waits

@@ -87,6 +87,7 @@ class HmiApp:
         self.ticks = 0
         self.replays = None                 # hmi.replaymenu.ReplayManager: the live HMI's replays (main sets it)
         self._last_link = None
+        self._posed = None                 # the state the 3D view last showed
         self._last_holder_tag: str | None = None
 
     @property
@@ -206,8 +207,9 @@ class HmiApp:
         k = self.ticks
         view_now = k % EVERY_VIEW == 0
         with self.server.atomic():
-            if view_now and latest is not None:
-                self.scene.update_pose(latest)            # viser sends only what changed
+            if view_now and latest is not None and latest is not self._posed:     # a new state since the last
+                self.scene.update_pose(latest)
+                self._posed = latest
             for sess in sessions:
                 with sess.quiet():
                     sess.tick_fast(latest, age, view_now, k % EVERY_CLOCK == 0 or link_changed)
